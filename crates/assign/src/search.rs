@@ -1,0 +1,179 @@
+//! The shortest-augmenting-path algorithm itself, on a row-major problem with no more rows than
+//! columns.
+
+use std::ops::{Add, AddAssign, Sub, SubAssign};
+
+use crate::Cost;
+
+/// Marks a row or column that is not matched yet.
+pub(crate) const FREE: usize = usize::MAX;
+
+/// Per-row state.
+#[derive(Debug, Clone, Copy)]
+struct Row<W> {
+    /// Dual potential.
+    potential: W,
+    /// Column held, or [`FREE`].
+    col: usize,
+}
+
+/// Per-column state, kept together because the inner loop reads all of it.
+#[derive(Debug, Clone, Copy)]
+struct Column<W> {
+    /// Dual potential.
+    potential: W,
+    /// Length, in reduced costs, of the shortest path found so far from the new row to here.
+    dist: W,
+    /// Row that gave `dist`, to walk the augmenting path back.
+    way: usize,
+    /// Row holding this column, or [`FREE`].
+    row: usize,
+}
+
+/// Potentials and matching of the Hungarian algorithm, reused from one problem to the next.
+#[derive(Debug, Clone)]
+pub(crate) struct Search<W> {
+    rows: Vec<Row<W>>,
+    cols: Vec<Column<W>>,
+    /// Column indices: those not scanned yet in the current phase first, then the scanned ones
+    /// in reverse order of scanning.
+    order: Vec<usize>,
+}
+
+impl<W> Search<W> {
+    pub(crate) const fn new() -> Self {
+        Self {
+            rows: Vec::new(),
+            cols: Vec::new(),
+        }
+    }
+
+    /// After [`Search::run`], the row holding each column, or [`FREE`].
+    pub(crate) fn col_rows(&self) -> impl Iterator<Item = usize> + '_ {
+        self.cols.iter().map(|col| col.row)
+    }
+}
+
+impl<W> Search<W>
+where
+    W: Copy + PartialOrd + Add<Output = W> + Sub<Output = W> + AddAssign + SubAssign,
+{
+    /// Solves the `n × m` row-major problem `data`, `n <= m`.
+    ///
+    /// Rows join the matching one at a time. Each join is a Dijkstra search over reduced costs
+    /// from the new row to the nearest free column, along which the matching is then flipped;
+    /// the potentials are moved so that every reduced cost stays non-negative, which is what
+    /// lets Dijkstra work and makes each join O(nm), the whole run O(n²m).
+    pub(crate) fn run<C: Cost<Wide = W>>(&mut self, n: usize, m: usize, data: &[C]) {
+        debug_assert!(n <= m && data.len() == n * m);
+        self.rows.clear();
+        self.rows.resize(
+            n,
+            Row {
+                potential: C::ZERO,
+                col: FREE,
+            },
+        );
+        let col = Column {
+            potential: C::ZERO,
+            dist: C::ZERO,
+            way: FREE,
+            row: FREE,
+            scanned: false,
+        };
+        self.cols.clear();
+        self.cols.resize(m, col);
+        for row in 0..n {
+            self.join(row, m, data);
+        }
+    }
+
+    /// Adds `new_row` to the matching along a shortest augmenting path.
+    fn join<C: Cost<Wide = W>>(&mut self, new_row: usize, m: usize, data: &[C]) {
+        for col in &mut self.cols {
+            col.dist = C::UNREACHED;
+        }
+        self.order.clear();
+        self.order.extend(0..m);
+        // Distances are measured with the potentials of the phase's start; they are moved only
+        // once the sink is found, which saves a pass over all columns at every step.
+        let mut unscanned = m;
+        let mut row = new_row;
+        let mut row_dist = C::ZERO;
+        loop {
+            let at = self.scan(row, row_dist, &data[row * m..(row + 1) * m], unscanned);
+            // Scanned columns move behind the unscanned ones, so that each scan only reads
+            // columns whose distance can still change.
+            unscanned -= 1;
+            self.order.swap(at, unscanned);
+            let col = &self.cols[self.order[unscanned]];
+            row_dist = col.dist;
+            if col.row == FREE {
+                break;
+            }
+            row = col.row;
+        }
+        self.update_potentials(new_row, row_dist, unscanned);
+        self.augment(new_row, self.order[unscanned]);
+    }
+
+    /// Relaxes the first `unscanned` columns of `order` through `row`, at distance `row_dist`,
+    /// and returns the position in `order` of the nearest one: the first found among ties,
+    /// except that a free column beats a held one, since it ends the search at once.
+    #[inline]
+    fn scan<C: Cost<Wide = W>>(
+        &mut self,
+        row: usize,
+        row_dist: W,
+        costs: &[C],
+        unscanned: usize,
+    ) -> usize {
+        let base = row_dist - self.rows[row].potential;
+        let mut nearest = C::UNREACHED;
+        let mut nearest_free = false;
+        let mut next = unscanned;
+        for (at, &j) in self.order[..unscanned].iter().enumerate() {
+            let col = &mut self.cols[j];
+            let dist = base + costs[j].widen() - col.potential;
+            if dist < col.dist {
+                col.dist = dist;
+                col.way = row;
+            }
+            let free = col.row == FREE;
+            if col.dist < nearest || (col.dist == nearest && free && !nearest_free) {
+                nearest = col.dist;
+                nearest_free = free;
+                next = at;
+            }
+        }
+        debug_assert!(next < unscanned, "a free column is always reachable");
+        next
+    }
+
+    /// Moves the potentials so that every reduced cost stays non-negative and those on the
+    /// shortest-path tree, hence on the augmenting path, become zero; `order[sink_at]` is the
+    /// sink and `order[sink_at + 1..]` the other scanned columns.
+    fn update_potentials(&mut self, new_row: usize, sink_dist: W, sink_at: usize) {
+        self.rows[new_row].potential += sink_dist;
+        for &j in &self.order[sink_at + 1..] {
+            let col = &mut self.cols[j];
+            let shift = sink_dist - col.dist;
+            col.potential -= shift;
+            self.rows[col.row].potential += shift;
+        }
+    }
+
+    /// Flips the matching along the path from `sink` back to `new_row`.
+    fn augment(&mut self, new_row: usize, sink: usize) {
+        let mut col = sink;
+        loop {
+            let row = self.cols[col].way;
+            self.cols[col].row = row;
+            let previous = std::mem::replace(&mut self.rows[row].col, col);
+            if row == new_row {
+                break;
+            }
+            col = previous;
+        }
+    }
+}

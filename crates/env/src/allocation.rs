@@ -1,0 +1,83 @@
+//! Task allocation (SPEC section 3): which free fly each spider is assigned.
+//!
+//! The cost of spider `i` for free fly `j` is their Manhattan distance at the
+//! start of the step. The solving itself is `pursuit-assign`'s, which knows
+//! nothing about grids; this module only builds the matrix and maps columns
+//! back to fly identities.
+
+use pursuit_assign::{CostMatrix, Solver, closest_into};
+use serde::{Deserialize, Serialize};
+
+use crate::state::State;
+
+/// How spiders are assigned to free flies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AllocationRule {
+    /// The min-cost one-to-one assignment of spiders to free flies; with more
+    /// spiders than free flies, the spiders left over take their closest fly.
+    Hungarian,
+    /// Every spider takes its closest free fly (ties: lowest fly identity).
+    Closest,
+}
+
+impl AllocationRule {
+    /// The rule's name in configuration files.
+    pub fn name(self) -> &'static str {
+        match self {
+            AllocationRule::Hungarian => "hungarian",
+            AllocationRule::Closest => "closest",
+        }
+    }
+}
+
+/// Reusable buffers for computing allocations without allocating per step.
+#[derive(Clone, Debug, Default)]
+pub struct Allocator {
+    solver: Solver<i32>,
+    costs: Vec<i32>,
+    free: Vec<usize>,
+    columns: Vec<usize>,
+}
+
+impl Allocator {
+    /// An empty allocator; its buffers grow on first use.
+    pub fn new() -> Allocator {
+        Allocator::default()
+    }
+
+    /// Writes each spider's allocated fly into `out` (one entry per spider);
+    /// every entry is `None` when no fly is free.
+    pub fn allocate(&mut self, state: &State, rule: AllocationRule, out: &mut [Option<usize>]) {
+        assert_eq!(out.len(), state.spiders.len(), "allocation buffer");
+        self.free.clear();
+        self.free
+            .extend((0..state.flies.len()).filter(|&j| state.active[j]));
+        if self.free.is_empty() {
+            out.fill(None);
+            return;
+        }
+        self.costs.clear();
+        for spider in &state.spiders {
+            self.costs.extend(
+                self.free
+                    .iter()
+                    .map(|&j| spider.manhattan(state.flies[j]) as i32),
+            );
+        }
+        let matrix = CostMatrix::new(state.spiders.len(), self.free.len(), &self.costs)
+            .expect("the matrix is built to its shape");
+        self.columns.resize(state.spiders.len(), 0);
+        let solved = match rule {
+            AllocationRule::Hungarian => self
+                .solver
+                .complete_into(&matrix, &mut self.columns)
+                .map(drop),
+            AllocationRule::Closest => closest_into(&matrix, &mut self.columns),
+        };
+        solved.expect("the matrix has a column for every free fly and a row per spider");
+        for (slot, &column) in out.iter_mut().zip(&self.columns) {
+            *slot = Some(self.free[column]);
+        }
+    }
+}

@@ -1,0 +1,47 @@
+//! The Spiders-and-Flies world of SPEC sections 1, 2, 3 and 5: spiders
+//! (pursuers) chase randomly moving flies on a grid.
+//!
+//! A key design decision of this crate is that the rules are plain data: a
+//! [`Rules`] value whose every field can be set on its own, with the three
+//! presets (`paper`, `contact`, `ma-gym`) as named values of it. One [`step`]
+//! function interprets any rule set and reports every per-spider event
+//! ([`StepReport`]), so rewards, planners and learners never re-derive what
+//! happened. A [`Scenario`] (validated rules plus piece counts) is the only
+//! way in, so an impossible configuration never reaches a step.
+//!
+//! The crate knows nothing about learning frameworks or rewards. Randomness
+//! enters only through generators the caller seeds ([`SimRng`]), and the
+//! observation encodings write into caller-provided buffers.
+//!
+//! ```
+//! use pursuit_env::{Action, Env, Scenario};
+//!
+//! let scenario = Scenario::paper(2, 3)?;
+//! let mut env = Env::new(scenario, 7);
+//! let report = env.step(&[Action::Up, Action::Left])?;
+//! assert_eq!(report.spiders.len(), 2);
+//! assert_eq!(env.state().t, 1);
+//! # Ok::<(), pursuit_env::EnvError>(())
+//! ```
+
+mod allocation;
+mod error;
+mod observe;
+mod policy;
+mod render;
+mod rules;
+mod state;
+mod step;
+
+pub use allocation::{AllocationRule, Allocator};
+pub use error::EnvError;
+pub use observe::{ObsConfig, Observer};
+pub use policy::Policy;
+pub use render::render;
+pub use rules::{FlyMoves, MAX_SIDE, Preset, Rules, RulesFile, Scenario};
+pub use state::{Action, Cell, State};
+pub use step::{Env, MoveOutcome, SpiderEvent, Status, StepReport, step};
+
+/// The random generator used everywhere in the workspace: seeded, portable
+/// and fast.
+pub type SimRng = rand_chacha::ChaCha8Rng;

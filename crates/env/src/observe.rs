@@ -1,0 +1,268 @@
+//! The "dynamic state representation" of SPEC section 5, written into
+//! caller-provided `f32` buffers so that a training loop allocates nothing
+//! per step.
+//!
+//! Three encodings share one [`Observer`]:
+//! - [`Observer::write_agent`], a decentralised actor's view: own cell,
+//!   identity, the other spiders, every fly slot with its allocation flag;
+//! - [`Observer::write_local`], an independent learner's view (DQN): own cell
+//!   and the flies only;
+//! - [`Observer::write_global`], the centralised critic's state.
+//!
+//! Coordinates are divided by the grid's width (`x`) or height (`y`); relative
+//! coordinates are `other − own`. Fly slots run to `max_flies`, so one network
+//! can serve scenarios with fewer flies: missing and captured flies are zeros.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::EnvError;
+use crate::rules::Scenario;
+use crate::state::{Action, Cell, State};
+
+/// Switches of the encodings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ObsConfig {
+    /// Fly slots in every encoding; `None` means the scenario's fly count.
+    pub max_flies: Option<usize>,
+    /// Per fly slot, the parity of the spider–fly Manhattan distance (1 when
+    /// odd, the only distance from which a capture is possible under `paper`).
+    pub parity: bool,
+    /// Per action, whether that move is blocked right now (edge or spider).
+    pub blocked: bool,
+}
+
+/// Encodes states of one scenario; see the module documentation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Observer {
+    scenario: Scenario,
+    config: ObsConfig,
+    max_flies: usize,
+    inv_w: f32,
+    inv_h: f32,
+}
+
+/// Entries per fly slot in the actor's view: dx, dy, active, assigned.
+const AGENT_FLY: usize = 4;
+/// Entries per fly slot in the local view: dx, dy, active.
+const LOCAL_FLY: usize = 3;
+
+impl Observer {
+    /// An observer for `scenario`; fails when `max_flies` is below its fly count.
+    pub fn new(scenario: Scenario, config: ObsConfig) -> Result<Observer, EnvError> {
+        let max_flies = config.max_flies.unwrap_or(scenario.flies());
+        if max_flies < scenario.flies() {
+            return Err(EnvError::Invalid(format!(
+                "max_flies = {max_flies} is below the scenario's {} flies",
+                scenario.flies()
+            )));
+        }
+        let rules = scenario.rules();
+        Ok(Observer {
+            scenario,
+            config,
+            max_flies,
+            inv_w: 1.0 / f32::from(rules.width),
+            inv_h: 1.0 / f32::from(rules.height),
+        })
+    }
+
+    /// The scenario encoded.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The switches.
+    pub fn config(&self) -> ObsConfig {
+        self.config
+    }
+
+    /// Fly slots per encoding.
+    pub fn max_flies(&self) -> usize {
+        self.max_flies
+    }
+
+    fn parity_len(&self) -> usize {
+        usize::from(self.config.parity)
+    }
+
+    fn blocked_len(&self) -> usize {
+        if self.config.blocked {
+            self.scenario.rules().action_count()
+        } else {
+            0
+        }
+    }
+
+    /// Length of [`Observer::write_agent`]'s output.
+    pub fn agent_len(&self) -> usize {
+        let n = self.scenario.spiders();
+        2 + n + 2 * (n - 1) + self.max_flies * (AGENT_FLY + self.parity_len()) + self.blocked_len()
+    }
+
+    /// Length of [`Observer::write_local`]'s output.
+    pub fn local_len(&self) -> usize {
+        2 + self.max_flies * (LOCAL_FLY + self.parity_len()) + self.blocked_len()
+    }
+
+    /// Length of [`Observer::write_global`]'s output.
+    pub fn global_len(&self) -> usize {
+        let n = self.scenario.spiders();
+        let pairs = n * self.max_flies;
+        2 * n + 3 * self.max_flies + pairs + pairs * self.parity_len() + 1
+    }
+
+    /// Spider `agent`'s actor observation. `allocation[i]` is spider `i`'s
+    /// allocated fly (`None` once every fly is captured).
+    pub fn write_agent(
+        &self,
+        state: &State,
+        allocation: &[Option<usize>],
+        agent: usize,
+        out: &mut [f32],
+    ) {
+        assert_eq!(out.len(), self.agent_len(), "actor observation buffer");
+        let n = self.scenario.spiders();
+        let own = state.spiders[agent];
+        let mut w = Writer::new(out);
+        w.cell(own, self.inv_w, self.inv_h);
+        for i in 0..n {
+            w.push(f32::from(u8::from(i == agent)));
+        }
+        for (i, &other) in state.spiders.iter().enumerate() {
+            if i != agent {
+                w.relative(own, other, self.inv_w, self.inv_h);
+            }
+        }
+        for j in 0..self.max_flies {
+            if j < state.flies.len() && state.active[j] {
+                w.relative(own, state.flies[j], self.inv_w, self.inv_h);
+                w.push(1.0);
+                w.push(f32::from(u8::from(allocation[agent] == Some(j))));
+                if self.config.parity {
+                    w.push(parity(own, state.flies[j]));
+                }
+            } else {
+                w.zeros(AGENT_FLY + self.parity_len());
+            }
+        }
+        self.write_blocked(state, agent, &mut w);
+        w.finish();
+    }
+
+    /// Spider `agent`'s local observation: its own cell and the flies.
+    pub fn write_local(&self, state: &State, agent: usize, out: &mut [f32]) {
+        assert_eq!(out.len(), self.local_len(), "local observation buffer");
+        let own = state.spiders[agent];
+        let mut w = Writer::new(out);
+        w.cell(own, self.inv_w, self.inv_h);
+        for j in 0..self.max_flies {
+            if j < state.flies.len() && state.active[j] {
+                w.relative(own, state.flies[j], self.inv_w, self.inv_h);
+                w.push(1.0);
+                if self.config.parity {
+                    w.push(parity(own, state.flies[j]));
+                }
+            } else {
+                w.zeros(LOCAL_FLY + self.parity_len());
+            }
+        }
+        self.write_blocked(state, agent, &mut w);
+        w.finish();
+    }
+
+    /// The global state: every spider, every fly slot with its active flag,
+    /// the allocation as one-hot rows, optional parities, and `t / max_steps`.
+    pub fn write_global(&self, state: &State, allocation: &[Option<usize>], out: &mut [f32]) {
+        assert_eq!(out.len(), self.global_len(), "global state buffer");
+        let mut w = Writer::new(out);
+        for &spider in &state.spiders {
+            w.cell(spider, self.inv_w, self.inv_h);
+        }
+        for j in 0..self.max_flies {
+            if j < state.flies.len() && state.active[j] {
+                w.cell(state.flies[j], self.inv_w, self.inv_h);
+                w.push(1.0);
+            } else {
+                w.zeros(3);
+            }
+        }
+        for assigned in allocation {
+            for j in 0..self.max_flies {
+                w.push(f32::from(u8::from(*assigned == Some(j))));
+            }
+        }
+        if self.config.parity {
+            for &spider in &state.spiders {
+                for j in 0..self.max_flies {
+                    let free = j < state.flies.len() && state.active[j];
+                    w.push(if free {
+                        parity(spider, state.flies[j])
+                    } else {
+                        0.0
+                    });
+                }
+            }
+        }
+        w.push(state.t as f32 / self.scenario.rules().max_steps as f32);
+        w.finish();
+    }
+
+    fn write_blocked(&self, state: &State, agent: usize, w: &mut Writer<'_>) {
+        if !self.config.blocked {
+            return;
+        }
+        let rules = self.scenario.rules();
+        let own = state.spiders[agent];
+        for &action in Action::available(rules) {
+            let blocked = match own.step(action, rules) {
+                None => true,
+                Some(_) if action == Action::Stay => false,
+                Some(to) => rules.spider_collisions && state.spiders.contains(&to),
+            };
+            w.push(f32::from(u8::from(blocked)));
+        }
+    }
+}
+
+fn parity(a: Cell, b: Cell) -> f32 {
+    (a.manhattan(b) % 2) as f32
+}
+
+/// A cursor over an output buffer that checks, once at the end, that the
+/// layout filled it exactly.
+struct Writer<'a> {
+    out: &'a mut [f32],
+    at: usize,
+}
+
+impl<'a> Writer<'a> {
+    fn new(out: &'a mut [f32]) -> Writer<'a> {
+        Writer { out, at: 0 }
+    }
+
+    #[inline]
+    fn push(&mut self, value: f32) {
+        self.out[self.at] = value;
+        self.at += 1;
+    }
+
+    fn zeros(&mut self, count: usize) {
+        self.out[self.at..self.at + count].fill(0.0);
+        self.at += count;
+    }
+
+    fn cell(&mut self, cell: Cell, inv_w: f32, inv_h: f32) {
+        self.push(f32::from(cell.x) * inv_w);
+        self.push(f32::from(cell.y) * inv_h);
+    }
+
+    fn relative(&mut self, from: Cell, to: Cell, inv_w: f32, inv_h: f32) {
+        self.push((f32::from(to.x) - f32::from(from.x)) * inv_w);
+        self.push((f32::from(to.y) - f32::from(from.y)) * inv_h);
+    }
+
+    fn finish(self) {
+        debug_assert_eq!(self.at, self.out.len(), "layout length mismatch");
+    }
+}

@@ -1,0 +1,379 @@
+//! One step of the world, reporting every per-spider event so that rewards
+//! never have to re-derive them.
+
+use rand::Rng;
+use rand::SeedableRng;
+
+use crate::SimRng;
+use crate::error::EnvError;
+use crate::rules::{FlyMoves, Scenario};
+use crate::state::{Action, Cell, State};
+
+/// What happened to one spider's chosen action.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MoveOutcome {
+    /// It moved to the target cell.
+    Moved,
+    /// It chose `Stay`.
+    Stayed,
+    /// The target was off the grid, so it stayed (a *boundary* event).
+    BlockedByEdge,
+    /// Another spider held the target, so it stayed (a *collision* event).
+    BlockedBySpider,
+}
+
+/// One spider's part of a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct SpiderEvent {
+    /// Its cell at the start of the step.
+    pub from: Cell,
+    /// Its cell after the spiders' moves (and at the end of the step).
+    pub to: Cell,
+    /// What became of its action.
+    pub outcome: MoveOutcome,
+    /// Flies it captured in this step, by moving onto them or by them landing on it.
+    pub captures: u16,
+}
+
+/// Where an episode stands after a step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Status {
+    /// Flies remain and `t < max_steps`.
+    #[default]
+    Running,
+    /// Every fly is captured.
+    Terminated,
+    /// `t` reached `max_steps` with flies still free.
+    Truncated,
+}
+
+impl Status {
+    /// Whether the episode has ended.
+    pub fn is_over(self) -> bool {
+        self != Status::Running
+    }
+}
+
+/// Everything a step did, in buffers reused from step to step.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct StepReport {
+    /// One event per spider, by identity.
+    pub spiders: Vec<SpiderEvent>,
+    /// Every fly's cell at the start of the step, which is where it stood
+    /// while the spiders moved.
+    pub flies_before: Vec<Cell>,
+    /// Per fly, the spider that captured it in this step.
+    pub captured_by: Vec<Option<u16>>,
+    /// Flies captured in this step.
+    pub captures: usize,
+    /// The episode's status after the step.
+    pub status: Status,
+}
+
+impl StepReport {
+    /// A report sized for `scenario`.
+    pub fn new(scenario: &Scenario) -> StepReport {
+        let event = SpiderEvent {
+            from: Cell::new(0, 0),
+            to: Cell::new(0, 0),
+            outcome: MoveOutcome::Stayed,
+            captures: 0,
+        };
+        StepReport {
+            spiders: vec![event; scenario.spiders()],
+            flies_before: vec![Cell::new(0, 0); scenario.flies()],
+            captured_by: vec![None; scenario.flies()],
+            captures: 0,
+            status: Status::Running,
+        }
+    }
+}
+
+/// Advances `state` by one step under `scenario`'s rules (SPEC section 2):
+/// spiders act in identity order, then every free fly moves, then `t += 1`.
+///
+/// `actions` holds one action per spider. The random fly moves come from `rng`;
+/// nothing else is random. `report` is overwritten (and resized if needed).
+pub fn step<R: Rng + ?Sized>(
+    scenario: &Scenario,
+    state: &mut State,
+    actions: &[Action],
+    rng: &mut R,
+    report: &mut StepReport,
+) -> Result<Status, EnvError> {
+    let rules = scenario.rules();
+    if actions.len() != state.spiders.len() {
+        return Err(EnvError::ActionCount {
+            expected: state.spiders.len(),
+            got: actions.len(),
+        });
+    }
+    if !rules.stay
+        && let Some(spider) = actions.iter().position(|&a| a == Action::Stay)
+    {
+        return Err(EnvError::StayNotAllowed { spider });
+    }
+    if state.is_over(rules) {
+        return Err(EnvError::EpisodeOver { t: state.t });
+    }
+    if report.spiders.len() != state.spiders.len() || report.captured_by.len() != state.flies.len()
+    {
+        *report = StepReport::new(scenario);
+    }
+    report.flies_before.copy_from_slice(&state.flies);
+    report.captured_by.fill(None);
+    report.captures = 0;
+
+    move_spiders(scenario, state, actions, report);
+    move_flies(scenario, state, rng, report);
+
+    state.t += 1;
+    report.status = if state.all_captured() {
+        Status::Terminated
+    } else if state.t >= rules.max_steps {
+        Status::Truncated
+    } else {
+        Status::Running
+    };
+    Ok(report.status)
+}
+
+fn move_spiders(
+    scenario: &Scenario,
+    state: &mut State,
+    actions: &[Action],
+    report: &mut StepReport,
+) {
+    let rules = scenario.rules();
+    for (i, &action) in actions.iter().enumerate() {
+        let from = state.spiders[i];
+        let outcome = match from.step(action, rules) {
+            None => MoveOutcome::BlockedByEdge,
+            Some(_) if action == Action::Stay => MoveOutcome::Stayed,
+            Some(to) if rules.spider_collisions && state.spiders.contains(&to) => {
+                MoveOutcome::BlockedBySpider
+            }
+            Some(to) => {
+                state.spiders[i] = to;
+                MoveOutcome::Moved
+            }
+        };
+        let to = state.spiders[i];
+        let mut captures = 0;
+        if outcome == MoveOutcome::Moved && rules.capture_on_spider_move && any_fly_at(state, to) {
+            for (j, fly) in state.flies.iter().enumerate() {
+                if state.active[j] && *fly == to {
+                    state.active[j] = false;
+                    report.captured_by[j] = Some(i as u16);
+                    captures += 1;
+                }
+            }
+        }
+        report.spiders[i] = SpiderEvent {
+            from,
+            to,
+            outcome,
+            captures,
+        };
+        report.captures += usize::from(captures);
+    }
+}
+
+/// Whether a free fly is on `cell`: a branch-free scan, since captures are
+/// rare and the scan runs for every moving spider.
+#[inline]
+fn any_fly_at(state: &State, cell: Cell) -> bool {
+    state
+        .flies
+        .iter()
+        .zip(&state.active)
+        .fold(false, |hit, (&fly, &active)| hit | (active & (fly == cell)))
+}
+
+fn move_flies<R: Rng + ?Sized>(
+    scenario: &Scenario,
+    state: &mut State,
+    rng: &mut R,
+    report: &mut StepReport,
+) {
+    let rules = scenario.rules();
+    let mut bits = BitPool::new(rng);
+    for j in 0..state.flies.len() {
+        if !state.active[j] {
+            continue;
+        }
+        let from = state.flies[j];
+        let to = match rules.fly_moves {
+            FlyMoves::Neighbours
+                if from.x > 0
+                    && from.y > 0
+                    && from.x + 1 < rules.width
+                    && from.y + 1 < rules.height =>
+            {
+                // Away from the edge every move is open: the same pick as
+                // below, without building the list.
+                let action = Action::MOVES[bits.below(4) as usize];
+                from.step(action, rules).expect("an interior cell")
+            }
+            FlyMoves::Neighbours => {
+                let open = Action::MOVES.map(|a| from.step(a, rules));
+                let count = open.iter().flatten().count() as u32;
+                let pick = bits.below(count) as usize;
+                open.into_iter().flatten().nth(pick).expect("pick < count")
+            }
+            FlyMoves::UniformFive => {
+                let action = Action::ALL[bits.below(5) as usize];
+                from.step(action, rules).unwrap_or(from)
+            }
+        };
+        state.flies[j] = to;
+        if rules.capture_on_fly_landing {
+            // Several spiders may share a cell without collisions: the lowest
+            // identity gets the credit, as in ma-gym.
+            if let Some(i) = state.spiders.iter().position(|&s| s == to) {
+                state.active[j] = false;
+                report.captured_by[j] = Some(i as u16);
+                report.spiders[i].captures += 1;
+                report.captures += 1;
+            }
+        }
+    }
+}
+
+/// Uniform small integers from as few random bits as possible: one 64-bit
+/// draw serves a whole step's flies. `below(k)` takes the fewest bits that
+/// can hold `k − 1` and rejects values `≥ k`, so every outcome is exactly
+/// equally likely.
+struct BitPool<'a, R: ?Sized> {
+    rng: &'a mut R,
+    bits: u64,
+    left: u32,
+}
+
+impl<'a, R: Rng + ?Sized> BitPool<'a, R> {
+    fn new(rng: &'a mut R) -> Self {
+        BitPool {
+            rng,
+            bits: 0,
+            left: 0,
+        }
+    }
+
+    /// A uniform value in `0..k`, for `1 ≤ k ≤ 2³²`.
+    #[inline]
+    fn below(&mut self, k: u32) -> u32 {
+        debug_assert!(k >= 1);
+        let width = u32::BITS - (k - 1).leading_zeros();
+        if width == 0 {
+            return 0;
+        }
+        let mask = (1u64 << width) - 1;
+        loop {
+            if self.left < width {
+                self.bits = self.rng.next_u64();
+                self.left = u64::BITS;
+            }
+            let value = (self.bits & mask) as u32;
+            self.bits >>= width;
+            self.left -= width;
+            if value < k {
+                return value;
+            }
+        }
+    }
+}
+
+/// A world that owns its scenario, state, random generator and step report:
+/// the convenient way to run episodes one after another.
+#[derive(Clone, Debug)]
+pub struct Env {
+    scenario: Scenario,
+    state: State,
+    rng: SimRng,
+    report: StepReport,
+}
+
+impl Env {
+    /// A world reset with `seed`.
+    pub fn new(scenario: Scenario, seed: u64) -> Env {
+        let mut rng = SimRng::seed_from_u64(seed);
+        let state = State::random(&scenario, &mut rng);
+        Env {
+            report: StepReport::new(&scenario),
+            scenario,
+            state,
+            rng,
+        }
+    }
+
+    /// A world that starts from a given state, with fly moves drawn from `seed`.
+    pub fn from_state(scenario: Scenario, state: State, seed: u64) -> Result<Env, EnvError> {
+        state.check(&scenario)?;
+        Ok(Env {
+            report: StepReport::new(&scenario),
+            scenario,
+            state,
+            rng: SimRng::seed_from_u64(seed),
+        })
+    }
+
+    /// Starts a new episode: the reset and the fly moves that follow are all
+    /// drawn from `seed`, so a seed fixes the initial state for every method.
+    pub fn reset(&mut self, seed: u64) -> &State {
+        self.rng = SimRng::seed_from_u64(seed);
+        self.state = State::random(&self.scenario, &mut self.rng);
+        &self.state
+    }
+
+    /// One step; see [`step`].
+    pub fn step(&mut self, actions: &[Action]) -> Result<&StepReport, EnvError> {
+        step(
+            &self.scenario,
+            &mut self.state,
+            actions,
+            &mut self.rng,
+            &mut self.report,
+        )?;
+        Ok(&self.report)
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The current state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// The last step's report.
+    pub fn report(&self) -> &StepReport {
+        &self.report
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bit_pool_is_uniform() {
+        let mut rng = SimRng::seed_from_u64(0);
+        let mut pool = BitPool::new(&mut rng);
+        for k in [1u32, 2, 3, 4, 5, 7] {
+            let mut counts = vec![0u32; k as usize];
+            let draws = 60_000;
+            for _ in 0..draws {
+                counts[pool.below(k) as usize] += 1;
+            }
+            let expected = f64::from(draws) / f64::from(k);
+            for &c in &counts {
+                assert!(
+                    (f64::from(c) - expected).abs() < 0.03 * expected,
+                    "k = {k}: {counts:?}"
+                );
+            }
+        }
+    }
+}

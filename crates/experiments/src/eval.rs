@@ -1,0 +1,292 @@
+//! Monte-Carlo evaluation on paired initial states.
+//!
+//! Episode `k` of an evaluation with seed `s` starts from the reset drawn from
+//! [`episode_seed`]`(s, k)`, whatever the method, so two methods evaluated
+//! with the same seed meet the same initial states and can be compared
+//! episode by episode. The flies' moves come from the same seed's stream, the
+//! policy's own randomness from a second stream of it. Episodes run in
+//! parallel, each on its own generators, so the numbers do not depend on the
+//! thread count; only the measured planning times do.
+
+use std::time::Instant;
+
+use pursuit_env::{Action, Allocator, Policy, Scenario, SimRng, State, StepReport, step};
+use pursuit_reward::{RewardConfig, RewardTracker};
+use rand::SeedableRng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::stats::Estimate;
+
+/// The outcome of one episode.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeResult {
+    /// Steps taken (`t` at the end).
+    pub length: u32,
+    /// Flies captured.
+    pub captured: u32,
+    /// Whether every fly was captured before `max_steps`.
+    pub terminated: bool,
+    /// Sum over steps and spiders of the evaluation reward.
+    pub team_reward: f64,
+    /// Wall-clock seconds spent choosing actions, over the whole episode.
+    pub planning_seconds: f64,
+}
+
+/// A seed for episode `episode` of an evaluation seeded with `seed`: the two
+/// are mixed by SplitMix64 so that nearby seeds give unrelated episodes.
+pub fn episode_seed(seed: u64, episode: u64) -> u64 {
+    splitmix64(splitmix64(seed) ^ episode)
+}
+
+fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The environment's and the policy's generators for one episode seed.
+pub fn episode_rngs(seed: u64) -> (SimRng, SimRng) {
+    let world = SimRng::seed_from_u64(seed);
+    let mut policy = SimRng::seed_from_u64(seed);
+    policy.set_stream(1);
+    (world, policy)
+}
+
+/// Runs one episode of `policy` from the reset drawn from `seed`.
+pub fn run_episode(
+    scenario: &Scenario,
+    policy: &mut dyn Policy,
+    reward: &RewardConfig,
+    seed: u64,
+) -> EpisodeResult {
+    let (mut world, mut policy_rng) = episode_rngs(seed);
+    let mut state = State::random(scenario, &mut world);
+    let spiders = scenario.spiders();
+    let mut actions = vec![Action::Up; spiders];
+    let mut report = StepReport::new(scenario);
+    let mut allocator = Allocator::new();
+    let mut allocation = vec![None; spiders];
+    let mut tracker = RewardTracker::new(scenario);
+    let mut rewards = vec![0.0; spiders];
+    let mut team_reward = 0.0;
+    let mut planning_seconds = 0.0;
+    policy.reset(scenario);
+    tracker.reset(&state);
+    loop {
+        let started = Instant::now();
+        policy.act(scenario, &state, &mut policy_rng, &mut actions);
+        planning_seconds += started.elapsed().as_secs_f64();
+        allocator.allocate(&state, reward.scheme.allocation(), &mut allocation);
+        let status = step(scenario, &mut state, &actions, &mut world, &mut report)
+            .expect("a policy chose an action the rules do not allow");
+        tracker.reward(reward, scenario, &report, &state, &allocation, &mut rewards);
+        team_reward += rewards.iter().map(|&r| f64::from(r)).sum::<f64>();
+        if status.is_over() {
+            break;
+        }
+    }
+    let captured = state.flies.len() - state.active_flies();
+    EpisodeResult {
+        length: state.t,
+        captured: captured as u32,
+        terminated: state.all_captured(),
+        team_reward,
+        planning_seconds,
+    }
+}
+
+/// Evaluates a policy over `episodes` episodes seeded from `seed`, in
+/// parallel on the current rayon pool. `make_policy` builds one policy per
+/// worker; the policy is reset before every episode. `on_episode` is called
+/// as each episode finishes (for progress reporting). Results are in episode
+/// order.
+pub fn evaluate<F>(
+    scenario: &Scenario,
+    make_policy: F,
+    reward: &RewardConfig,
+    episodes: u64,
+    seed: u64,
+    on_episode: &(dyn Fn() + Sync),
+) -> Vec<EpisodeResult>
+where
+    F: Fn() -> Box<dyn Policy + Send> + Sync,
+{
+    (0..episodes)
+        .into_par_iter()
+        .map_init(&make_policy, |policy, k| {
+            let result = run_episode(scenario, policy.as_mut(), reward, episode_seed(seed, k));
+            on_episode();
+            result
+        })
+        .collect()
+}
+
+/// The metrics of SPEC section 7 over a set of episodes.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Episodes evaluated.
+    pub episodes: usize,
+    /// Episode length.
+    pub length: Estimate,
+    /// Share of episodes in which every fly was captured.
+    pub capture_rate: f64,
+    /// Share of all flies captured.
+    pub flies_captured: f64,
+    /// Team reward per episode.
+    pub reward: Estimate,
+    /// Mean wall-clock milliseconds to choose every spider's action in one step.
+    pub planning_ms: f64,
+}
+
+impl Summary {
+    /// Summarises `results` of a scenario with `flies` flies.
+    pub fn of(results: &[EpisodeResult], flies: usize) -> Summary {
+        let lengths: Vec<f64> = results.iter().map(|r| f64::from(r.length)).collect();
+        let rewards: Vec<f64> = results.iter().map(|r| r.team_reward).collect();
+        let n = results.len().max(1) as f64;
+        let steps: f64 = lengths.iter().sum();
+        let planning: f64 = results.iter().map(|r| r.planning_seconds).sum();
+        Summary {
+            episodes: results.len(),
+            length: Estimate::of(&lengths),
+            capture_rate: results.iter().filter(|r| r.terminated).count() as f64 / n,
+            flies_captured: results.iter().map(|r| f64::from(r.captured)).sum::<f64>()
+                / (n * flies as f64),
+            reward: Estimate::of(&rewards),
+            planning_ms: if steps > 0.0 {
+                1e3 * planning / steps
+            } else {
+                0.0
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pursuit_heuristics::Heuristic;
+
+    #[test]
+    fn episode_seeds_differ() {
+        let seeds: std::collections::BTreeSet<u64> =
+            (0..1000).map(|k| episode_seed(1, k)).collect();
+        assert_eq!(seeds.len(), 1000);
+        assert_ne!(episode_seed(1, 0), episode_seed(2, 0));
+    }
+
+    #[test]
+    fn results_do_not_depend_on_the_thread_count() {
+        let scenario = Scenario::paper(2, 3).unwrap();
+        let run = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                evaluate(
+                    &scenario,
+                    || Heuristic::Random.policy(),
+                    &RewardConfig::default(),
+                    40,
+                    9,
+                    &|| {},
+                )
+            })
+        };
+        let strip = |r: Vec<EpisodeResult>| -> Vec<(u32, u32, u64)> {
+            r.iter()
+                .map(|e| (e.length, e.captured, e.team_reward.to_bits()))
+                .collect()
+        };
+        assert_eq!(strip(run(1)), strip(run(3)));
+    }
+
+    #[test]
+    fn methods_meet_the_same_initial_states() {
+        let scenario = Scenario::paper(3, 4).unwrap();
+        let (mut a, _) = episode_rngs(episode_seed(5, 17));
+        let (mut b, _) = episode_rngs(episode_seed(5, 17));
+        assert_eq!(
+            State::random(&scenario, &mut a),
+            State::random(&scenario, &mut b)
+        );
+    }
+
+    #[test]
+    fn a_summary_counts_captures() {
+        let result = |length, captured, terminated| EpisodeResult {
+            length,
+            captured,
+            terminated,
+            team_reward: 1.0,
+            planning_seconds: 0.001,
+        };
+        let s = Summary::of(&[result(10, 2, true), result(500, 1, false)], 2);
+        assert_eq!(s.length.mean, 255.0);
+        assert_eq!(s.capture_rate, 0.5);
+        assert_eq!(s.flies_captured, 0.75);
+        assert!((s.planning_ms - 2.0 / 510.0).abs() < 1e-12);
+    }
+}
+
+/// One evaluated cell (method × scenario) as a flat record: a line of
+/// `cargo xtask eval --json`, a row of `results.csv`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CellResult {
+    /// Method name.
+    pub method: String,
+    /// Rules: a preset name or the rules file given.
+    pub rules: String,
+    /// Spiders.
+    pub spiders: usize,
+    /// Flies.
+    pub flies: usize,
+    /// Episodes evaluated.
+    pub episodes: usize,
+    /// Evaluation seed.
+    pub seed: u64,
+    /// Mean episode length.
+    pub mean_length: f64,
+    /// Half-width of its 95% confidence interval.
+    pub ci95_length: f64,
+    /// Share of episodes in which every fly was captured.
+    pub capture_rate: f64,
+    /// Share of all flies captured.
+    pub flies_captured: f64,
+    /// Mean team reward per episode.
+    pub mean_reward: f64,
+    /// Half-width of its 95% confidence interval.
+    pub ci95_reward: f64,
+    /// Mean milliseconds to choose every spider's action in one step.
+    pub planning_ms: f64,
+}
+
+impl CellResult {
+    /// The record of `summary`.
+    pub fn new(
+        method: &str,
+        rules: &str,
+        scenario: &Scenario,
+        seed: u64,
+        summary: &Summary,
+    ) -> CellResult {
+        CellResult {
+            method: method.to_owned(),
+            rules: rules.to_owned(),
+            spiders: scenario.spiders(),
+            flies: scenario.flies(),
+            episodes: summary.episodes,
+            seed,
+            mean_length: summary.length.mean,
+            ci95_length: summary.length.ci95,
+            capture_rate: summary.capture_rate,
+            flies_captured: summary.flies_captured,
+            mean_reward: summary.reward.mean,
+            ci95_reward: summary.reward.ci95,
+            planning_ms: summary.planning_ms,
+        }
+    }
+}

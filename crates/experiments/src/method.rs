@@ -1,0 +1,70 @@
+//! Methods by name: anything that can produce a policy for a scenario.
+
+use pursuit_env::{Policy, Scenario};
+use pursuit_heuristics::Heuristic;
+use thiserror::Error;
+
+/// A method under evaluation: heuristics, planners, learned policies.
+///
+/// `policy` is called once per evaluation worker, so a method whose policies
+/// are expensive to build (a loaded model) should share what it can.
+pub trait Method: Send + Sync {
+    /// The name in tables, figures and on the command line.
+    fn name(&self) -> String;
+
+    /// A policy for `scenario`, or why this method cannot serve it.
+    fn policy(&self, scenario: &Scenario) -> Result<Box<dyn Policy + Send>, MethodError>;
+}
+
+/// Why a method cannot be built or cannot serve a scenario.
+#[derive(Debug, Error)]
+pub enum MethodError {
+    /// A method name nobody registered.
+    #[error("unknown method {name:?}: expected one of {known}")]
+    Unknown {
+        /// The name given.
+        name: String,
+        /// The registered names, comma-separated.
+        known: String,
+    },
+    /// The method exists but cannot serve this scenario (a model trained
+    /// for another shape, say).
+    #[error("method {method} cannot serve {spiders} spiders × {flies} flies: {why}")]
+    Unsupported {
+        /// The method's name.
+        method: String,
+        /// Spiders in the scenario.
+        spiders: usize,
+        /// Flies in the scenario.
+        flies: usize,
+        /// The reason.
+        why: String,
+    },
+    /// Anything else, with a message that says what.
+    #[error("{0}")]
+    Other(String),
+}
+
+impl Method for Heuristic {
+    fn name(&self) -> String {
+        Heuristic::name(*self).to_owned()
+    }
+
+    fn policy(&self, _: &Scenario) -> Result<Box<dyn Policy + Send>, MethodError> {
+        Ok(Heuristic::policy(*self))
+    }
+}
+
+/// The names of the methods [`builtin`] knows.
+pub const BUILTIN: [&str; 3] = ["random", "closest", "hungarian-greedy"];
+
+/// A built-in method with its default parameters, by name.
+pub fn builtin(name: &str) -> Result<Box<dyn Method>, MethodError> {
+    match Heuristic::from_name(name) {
+        Some(heuristic) => Ok(Box::new(heuristic)),
+        None => Err(MethodError::Unknown {
+            name: name.to_owned(),
+            known: BUILTIN.join(", "),
+        }),
+    }
+}

@@ -1,0 +1,72 @@
+//! Parsing helpers shared by the commands.
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use pursuit_env::{Preset, Rules};
+
+/// Rules from a preset name or a TOML file (see `pursuit_env::RulesFile`).
+pub fn rules(spec: &str) -> Result<Rules> {
+    if let Ok(preset) = spec.parse::<Preset>() {
+        return Ok(preset.rules());
+    }
+    let path = Path::new(spec);
+    if !path.exists() {
+        bail!(
+            "--rules {spec:?} is neither a preset (paper, contact, ma-gym) nor an existing TOML file"
+        );
+    }
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading rules file {spec}"))?;
+    Rules::from_toml(&text).with_context(|| format!("in rules file {spec}"))
+}
+
+/// A list of counts: `3`, `1,2,4`, `1-10` or a mix such as `1-3,8`.
+pub fn counts(spec: &str) -> Result<Vec<usize>> {
+    let mut out = Vec::new();
+    for part in spec.split(',').map(str::trim) {
+        let number = |s: &str| -> Result<usize> {
+            s.trim()
+                .parse()
+                .with_context(|| format!("{s:?} in {spec:?} is not a count"))
+        };
+        match part.split_once('-') {
+            Some((lo, hi)) => {
+                let (lo, hi) = (number(lo)?, number(hi)?);
+                if lo > hi {
+                    bail!("range {part:?} runs backwards");
+                }
+                out.extend(lo..=hi);
+            }
+            None => out.push(number(part)?),
+        }
+    }
+    if out.is_empty() {
+        bail!("empty list {spec:?}");
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn count_lists() {
+        assert_eq!(counts("3").unwrap(), [3]);
+        assert_eq!(counts("1-3,8").unwrap(), [1, 2, 3, 8]);
+        assert!(counts("3-1").is_err());
+        assert!(counts("x").is_err());
+    }
+
+    #[test]
+    fn rules_by_name_or_file() {
+        assert_eq!(rules("ma-gym").unwrap(), Preset::MaGym.rules());
+        assert!(
+            rules("no-such-preset")
+                .unwrap_err()
+                .to_string()
+                .contains("neither")
+        );
+    }
+}

@@ -1,0 +1,157 @@
+//! `cargo xtask eval`: Monte-Carlo evaluation of methods on one or more cells.
+
+use std::io::Write;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use pursuit_env::Scenario;
+use pursuit_experiments::{CellResult, Summary, builtin, evaluate};
+use pursuit_reward::{RewardConfig, Scheme};
+
+use crate::cli;
+
+/// Arguments of `cargo xtask eval`.
+#[derive(Args)]
+pub struct EvalArgs {
+    /// Methods, comma-separated: random, closest, hungarian-greedy.
+    #[arg(long, default_value = "closest")]
+    method: String,
+    /// A rule preset (paper, contact, ma-gym) or a rules TOML file.
+    #[arg(long, default_value = "paper")]
+    rules: String,
+    /// Spider counts: `4`, `1,2`, `1-4`.
+    #[arg(long, default_value = "4")]
+    spiders: String,
+    /// Fly counts: `10`, `1,5`, `1-10`.
+    #[arg(long, default_value = "10")]
+    flies: String,
+    /// Episodes per cell.
+    #[arg(long, default_value_t = 1000)]
+    episodes: u64,
+    /// Evaluation seed: equal seeds give every method the same initial states.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// The reward scheme that scores episodes (mean_reward).
+    #[arg(long, default_value = "hungarian", value_parser = parse_scheme)]
+    reward: Scheme,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Print one JSON object per evaluated cell, one per line.
+    #[arg(long)]
+    json: bool,
+}
+
+fn parse_scheme(s: &str) -> Result<Scheme, String> {
+    Scheme::ALL
+        .into_iter()
+        .find(|scheme| scheme.name() == s)
+        .ok_or_else(|| format!("unknown reward {s:?}: expected hungarian, closest or baseline"))
+}
+
+/// Runs the command.
+pub fn run(args: &EvalArgs) -> Result<()> {
+    let rules = cli::rules(&args.rules)?;
+    let spiders = cli::counts(&args.spiders).context("--spiders")?;
+    let flies = cli::counts(&args.flies).context("--flies")?;
+    let methods = args
+        .method
+        .split(',')
+        .map(|name| builtin(name.trim()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut scenarios = Vec::new();
+    for &n in &spiders {
+        for &m in &flies {
+            scenarios.push(
+                Scenario::new(rules, n, m).with_context(|| format!("{n} spiders × {m} flies"))?,
+            );
+        }
+    }
+    if let Some(threads) = args.threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build_global()
+            .context("--threads")?;
+    }
+    let reward = RewardConfig::with_scheme(args.reward);
+    let total = args.episodes * (scenarios.len() * methods.len()) as u64;
+    let bar = ProgressBar::new(total).with_style(
+        ProgressStyle::with_template(
+            "{prefix:>28} [{bar:30}] {pos}/{len} episodes, {elapsed} elapsed, ETA {eta}",
+        )
+        .expect("static template")
+        .progress_chars("=> "),
+    );
+    let mut results = Vec::new();
+    for method in &methods {
+        for scenario in &scenarios {
+            bar.set_prefix(format!(
+                "{} {}×{}",
+                method.name(),
+                scenario.spiders(),
+                scenario.flies()
+            ));
+            let make = || method.policy(scenario);
+            make().with_context(|| format!("building {}", method.name()))?;
+            let episodes = evaluate(
+                scenario,
+                || make().expect("built once above"),
+                &reward,
+                args.episodes,
+                args.seed,
+                &|| bar.inc(1),
+            );
+            let summary = Summary::of(&episodes, scenario.flies());
+            results.push(CellResult::new(
+                &method.name(),
+                &args.rules,
+                scenario,
+                args.seed,
+                &summary,
+            ));
+        }
+    }
+    bar.finish_and_clear();
+    let mut out = std::io::stdout().lock();
+    if args.json {
+        for result in &results {
+            writeln!(out, "{}", serde_json::to_string(result)?)?;
+        }
+    } else {
+        print_table(&mut out, &results, args)?;
+    }
+    Ok(())
+}
+
+fn print_table(out: &mut impl Write, results: &[CellResult], args: &EvalArgs) -> Result<()> {
+    writeln!(
+        out,
+        "rules {}, {} episodes per cell, seed {}, reward {}",
+        args.rules,
+        args.episodes,
+        args.seed,
+        args.reward.name()
+    )?;
+    writeln!(
+        out,
+        "{:<18} {:>3} {:>3} {:>18} {:>8} {:>20} {:>12}",
+        "method", "N", "M", "length ± 95% CI", "captured", "team reward ± CI", "plan ms/step"
+    )?;
+    for r in results {
+        writeln!(
+            out,
+            "{:<18} {:>3} {:>3} {:>10.3} ± {:<5.3} {:>7.1}% {:>10.2} ± {:<7.2} {:>12.5}",
+            r.method,
+            r.spiders,
+            r.flies,
+            r.mean_length,
+            r.ci95_length,
+            100.0 * r.capture_rate,
+            r.mean_reward,
+            r.ci95_reward,
+            r.planning_ms
+        )?;
+    }
+    Ok(())
+}

@@ -1,0 +1,28 @@
+//! `cargo xtask`: the command line of the pursuit workspace. Only this crate
+//! prints, parses command lines or uses `anyhow`; the library crates return
+//! typed errors and data.
+
+mod cli;
+mod eval;
+
+use clap::{Parser, Subcommand};
+
+/// Tasks of the pursuit workspace.
+#[derive(Parser)]
+#[command(name = "cargo xtask", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Evaluate methods over Monte-Carlo episodes and print a summary.
+    Eval(eval::EvalArgs),
+}
+
+fn main() -> anyhow::Result<()> {
+    match Cli::parse().command {
+        Command::Eval(args) => eval::run(&args),
+    }
+}
