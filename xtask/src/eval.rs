@@ -58,7 +58,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let methods = args
         .method
         .split(',')
-        .map(|name| builtin(name.trim()))
+        .map(|name| builtin(name.trim(), &Default::default()))
         .collect::<Result<Vec<_>, _>>()?;
     let mut scenarios = Vec::new();
     for &n in &spiders {

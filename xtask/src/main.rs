@@ -4,6 +4,7 @@
 
 mod cli;
 mod eval;
+mod experiments;
 
 use clap::{Parser, Subcommand};
 
@@ -19,10 +20,14 @@ struct Cli {
 enum Command {
     /// Evaluate methods over Monte-Carlo episodes and print a summary.
     Eval(eval::EvalArgs),
+    /// Evaluate every method on a grid of cells and write a run folder
+    /// (results, report, figures).
+    Experiments(experiments::ExperimentsArgs),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Eval(args) => eval::run(&args),
+        Command::Experiments(args) => experiments::run_command(&args),
     }
 }

@@ -3,9 +3,9 @@
 //! The crate knows nothing about grids or agents: it takes a row-major matrix of costs and pairs
 //! rows with columns. A key design decision is the algorithm and its workspace: a
 //! shortest-augmenting-path Hungarian algorithm with dual potentials (the Jonker–Volgenant
-//! formulation), O(n²m) for an `n × m` problem with `n <= m`, whose buffers live in a reusable
-//! [`Solver`] so that a hot loop solving many small problems never allocates. Taller matrices are
-//! solved through their transpose, copied into the same workspace.
+//! formulation, without its initialisation heuristics), O(n²m) for an `n × m` problem with
+//! `n <= m`, whose buffers live in a reusable [`Solver`] so that a hot loop solving many small
+//! problems never allocates. Taller matrices are solved through their transpose, read in place.
 //!
 //! Costs are checked once, when a [`CostMatrix`] is built: NaN, infinities and a wrong length are
 //! errors there, never a panic or a silent wrong answer later. Potentials and totals are computed

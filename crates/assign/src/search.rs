@@ -1,5 +1,4 @@
-//! The shortest-augmenting-path algorithm itself, on a row-major problem with no more rows than
-//! columns.
+//! The shortest-augmenting-path algorithm itself, on a problem with no more rows than columns.
 
 use std::ops::{Add, AddAssign, Sub, SubAssign};
 
@@ -45,6 +44,7 @@ impl<W> Search<W> {
         Self {
             rows: Vec::new(),
             cols: Vec::new(),
+            order: Vec::new(),
         }
     }
 
@@ -58,14 +58,23 @@ impl<W> Search<W>
 where
     W: Copy + PartialOrd + Add<Output = W> + Sub<Output = W> + AddAssign + SubAssign,
 {
-    /// Solves the `n × m` row-major problem `data`, `n <= m`.
+    /// Solves the `n × m` problem, `n <= m`, whose entry `(i, j)` is `entry(i, j)`.
+    ///
+    /// Taking the entries as a function lets a tall matrix be solved through its transpose
+    /// without a copy, each layout compiled on its own; the scan visits columns in an arbitrary
+    /// order anyway, so a strided row costs it little.
     ///
     /// Rows join the matching one at a time. Each join is a Dijkstra search over reduced costs
     /// from the new row to the nearest free column, along which the matching is then flipped;
     /// the potentials are moved so that every reduced cost stays non-negative, which is what
     /// lets Dijkstra work and makes each join O(nm), the whole run O(n²m).
-    pub(crate) fn run<C: Cost<Wide = W>>(&mut self, n: usize, m: usize, data: &[C]) {
-        debug_assert!(n <= m && data.len() == n * m);
+    pub(crate) fn run<C: Cost<Wide = W>>(
+        &mut self,
+        n: usize,
+        m: usize,
+        entry: impl Fn(usize, usize) -> C + Copy,
+    ) {
+        debug_assert!(n <= m);
         self.rows.clear();
         self.rows.resize(
             n,
@@ -79,17 +88,21 @@ where
             dist: C::ZERO,
             way: FREE,
             row: FREE,
-            scanned: false,
         };
         self.cols.clear();
         self.cols.resize(m, col);
         for row in 0..n {
-            self.join(row, m, data);
+            self.join(row, m, entry);
         }
     }
 
     /// Adds `new_row` to the matching along a shortest augmenting path.
-    fn join<C: Cost<Wide = W>>(&mut self, new_row: usize, m: usize, data: &[C]) {
+    fn join<C: Cost<Wide = W>>(
+        &mut self,
+        new_row: usize,
+        m: usize,
+        entry: impl Fn(usize, usize) -> C + Copy,
+    ) {
         for col in &mut self.cols {
             col.dist = C::UNREACHED;
         }
@@ -101,7 +114,7 @@ where
         let mut row = new_row;
         let mut row_dist = C::ZERO;
         loop {
-            let at = self.scan(row, row_dist, &data[row * m..(row + 1) * m], unscanned);
+            let at = self.scan(row, row_dist, |col| entry(row, col), unscanned);
             // Scanned columns move behind the unscanned ones, so that each scan only reads
             // columns whose distance can still change.
             unscanned -= 1;
@@ -125,7 +138,7 @@ where
         &mut self,
         row: usize,
         row_dist: W,
-        costs: &[C],
+        cost: impl Fn(usize) -> C,
         unscanned: usize,
     ) -> usize {
         let base = row_dist - self.rows[row].potential;
@@ -134,7 +147,7 @@ where
         let mut next = unscanned;
         for (at, &j) in self.order[..unscanned].iter().enumerate() {
             let col = &mut self.cols[j];
-            let dist = base + costs[j].widen() - col.potential;
+            let dist = base + cost(j).widen() - col.potential;
             if dist < col.dist {
                 col.dist = dist;
                 col.way = row;

@@ -43,8 +43,6 @@ pub fn solve<C: Cost>(costs: &CostMatrix<'_, C>) -> Assignment<C> {
 #[derive(Debug, Clone)]
 pub struct Solver<C: Cost> {
     search: Search<C::Wide>,
-    /// The matrix transposed, for problems with more rows than columns.
-    transposed: Vec<C>,
 }
 
 impl<C: Cost> Default for Solver<C> {
@@ -59,7 +57,6 @@ impl<C: Cost> Solver<C> {
     pub const fn new() -> Self {
         Self {
             search: Search::new(),
-            transposed: Vec::new(),
         }
     }
 
@@ -123,23 +120,19 @@ impl<C: Cost> Solver<C> {
         if costs.pairs() == 0 {
             return;
         }
+        let data = costs.data();
         if rows <= cols {
-            self.search.run(rows, cols, costs.data());
+            self.search
+                .run(rows, cols, |row, col| data[row * cols + col]);
             for (col, row) in self.search.col_rows().enumerate() {
                 if row != FREE {
                     pair(row, col);
                 }
             }
         } else {
-            // Copying the transpose keeps the inner loop on contiguous memory; the copy is
-            // O(rows·cols) against the O(cols²·rows) search.
-            self.transposed.clear();
-            // `flat_map` cannot tell `extend` its length, so the room is made first.
-            self.transposed.reserve(rows * cols);
-            let data = costs.data();
-            self.transposed
-                .extend((0..cols).flat_map(|col| data[col..].iter().step_by(cols).copied()));
-            self.search.run(cols, rows, &self.transposed);
+            // The algorithm's rows are then the matrix's columns, and the reverse.
+            self.search
+                .run(cols, rows, |col, row| data[row * cols + col]);
             for (row, col) in self.search.col_rows().enumerate() {
                 if col != FREE {
                     pair(row, col);

@@ -14,8 +14,14 @@ fn matrix(rows: usize, cols: usize, seed: usize) -> OwnedCostMatrix<i32> {
     .unwrap()
 }
 
+/// One test only: the counter is global, so a second test running beside it would be counted.
 #[test]
 fn warm_solver_does_not_allocate() {
+    // Guards against a counter that is not installed.
+    let probe = Region::new(GLOBAL);
+    drop(std::hint::black_box(vec![0_u8; 16]));
+    assert_eq!(probe.change().allocations, 1);
+
     let shapes = [(4, 10), (10, 4), (7, 7), (1, 9), (9, 1), (0, 5), (5, 0)];
     let matrices: Vec<_> = shapes
         .iter()
@@ -48,12 +54,4 @@ fn warm_solver_does_not_allocate() {
     }
     let stats = region.change();
     assert_eq!(stats.allocations + stats.reallocations, 0, "{stats:?}");
-}
-
-#[test]
-fn the_counter_sees_allocations() {
-    // Guards the test above against a counter that is not installed.
-    let region = Region::new(GLOBAL);
-    drop(std::hint::black_box(vec![0_u8; 16]));
-    assert_eq!(region.change().allocations, 1);
 }

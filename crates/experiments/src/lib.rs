@@ -1,6 +1,7 @@
 //! Evaluation and experiments for the Spiders-and-Flies benchmark: methods
-//! by name, Monte-Carlo evaluation on paired initial states, and the metrics
-//! of SPEC section 7 with their confidence intervals.
+//! by name, Monte-Carlo evaluation on paired initial states, the metrics of
+//! SPEC section 7 with their confidence intervals, and the run folder with
+//! its tables, report and figures.
 //!
 //! A key design decision of this crate is pairing: every method evaluated
 //! with the same seed meets the same initial states ([`episode_seed`]), and
@@ -8,12 +9,21 @@
 //! episode by episode and results never depend on the thread count. The crate
 //! prints nothing and parses no command line; `xtask` does both.
 
+mod config;
 mod eval;
+mod figures;
 mod method;
+mod output;
+mod report;
+mod runner;
 mod stats;
 
+pub use config::{ConfigError, Experiment, ExperimentConfig};
 pub use eval::{
     CellResult, EpisodeResult, Summary, episode_rngs, episode_seed, evaluate, run_episode,
 };
-pub use method::{BUILTIN, Method, MethodError, builtin};
+pub use method::{BUILTIN, Method, MethodError, MethodParams, builtin};
+pub use output::{OutputError, RunFiles, write_run};
+pub use report::{PairedDiff, ResultsFile, csv, markdown, paired_lengths};
+pub use runner::{CellOutcome, Progress, RunResults, Silent, rules_label, run};
 pub use stats::{Estimate, Z95};

@@ -2,6 +2,7 @@
 
 use pursuit_env::{Policy, Scenario};
 use pursuit_heuristics::Heuristic;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// A method under evaluation: heuristics, planners, learned policies.
@@ -58,8 +59,13 @@ impl Method for Heuristic {
 /// The names of the methods [`builtin`] knows.
 pub const BUILTIN: [&str; 3] = ["random", "closest", "hungarian-greedy"];
 
-/// A built-in method with its default parameters, by name.
-pub fn builtin(name: &str) -> Result<Box<dyn Method>, MethodError> {
+/// Parameters of the built-in methods that have any.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MethodParams {}
+
+/// A built-in method by name, with its parameters from `params`.
+pub fn builtin(name: &str, _params: &MethodParams) -> Result<Box<dyn Method>, MethodError> {
     match Heuristic::from_name(name) {
         Some(heuristic) => Ok(Box::new(heuristic)),
         None => Err(MethodError::Unknown {

@@ -1,0 +1,234 @@
+//! The experiment configuration: a TOML file deserialised freely
+//! ([`ExperimentConfig`]) and a checked form ([`Experiment`]) that the runner
+//! accepts, so an invalid configuration never reaches an evaluation.
+
+use std::path::PathBuf;
+
+use pursuit_env::{Rules, RulesFile, Scenario};
+use pursuit_reward::RewardConfig;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::method::{Method, MethodError, MethodParams, builtin};
+
+/// An experiment as written in TOML. Every key has a default except what
+/// makes sense to state; unknown keys are errors.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExperimentConfig {
+    /// A name for the run, used in the report's title.
+    pub name: String,
+    /// The rules: a preset to start from and any field overrides.
+    pub rules: RulesFile,
+    /// Spider counts of the grid.
+    pub spiders: Vec<usize>,
+    /// Fly counts of the grid.
+    pub flies: Vec<usize>,
+    /// Methods to evaluate, by name (see [`crate::BUILTIN`]).
+    pub methods: Vec<String>,
+    /// Evaluation episodes per cell and method.
+    pub episodes: u64,
+    /// Evaluation seed: every method meets the same initial states.
+    pub seed: u64,
+    /// Worker threads; 0 means every core. Results do not depend on it.
+    pub threads: usize,
+    /// The method that paired comparisons in the report are made against.
+    pub reference: String,
+    /// Where the run folder goes.
+    pub out: PathBuf,
+    /// The reward that scores every method's episodes.
+    pub reward: RewardConfig,
+    /// Parameters of the methods that have any, one table per method.
+    pub params: MethodParams,
+}
+
+impl Default for ExperimentConfig {
+    fn default() -> Self {
+        ExperimentConfig {
+            name: "paper".into(),
+            rules: RulesFile::default(),
+            spiders: (1..=4).collect(),
+            flies: (1..=10).collect(),
+            methods: ["random", "closest", "hungarian-greedy", "rollout"]
+                .map(String::from)
+                .into(),
+            episodes: 1000,
+            seed: 2024,
+            threads: 0,
+            reference: "closest".into(),
+            out: PathBuf::from("runs/paper"),
+            reward: RewardConfig::default(),
+            params: MethodParams::default(),
+        }
+    }
+}
+
+/// Why a configuration was rejected; every message names the key.
+#[derive(Debug, Error)]
+pub enum ConfigError {
+    /// TOML syntax, an unknown key or a wrongly typed value.
+    #[error("invalid experiment configuration: {0}")]
+    Toml(String),
+    /// A value that parses but makes no sense.
+    #[error("invalid value for `{key}`: {why}")]
+    Invalid {
+        /// The offending key.
+        key: &'static str,
+        /// What is wrong with it.
+        why: String,
+    },
+    /// The rules, or a cell that cannot exist under them.
+    #[error("`{key}`: {source}")]
+    Env {
+        /// The key whose value failed.
+        key: &'static str,
+        /// The environment's reason.
+        source: pursuit_env::EnvError,
+    },
+    /// A method that does not exist or cannot be built.
+    #[error("`methods`: {0}")]
+    Method(#[from] MethodError),
+}
+
+impl ExperimentConfig {
+    /// Parses a configuration file's text.
+    pub fn from_toml(text: &str) -> Result<ExperimentConfig, ConfigError> {
+        toml::from_str(text).map_err(|e| ConfigError::Toml(e.to_string()))
+    }
+
+    /// The configuration as TOML, with every default filled in and the rules
+    /// written out in full: what a run folder saves.
+    pub fn to_toml(&self) -> String {
+        let mut resolved = self.clone();
+        let rules = self.rules.resolve();
+        resolved.rules = RulesFile {
+            preset: None,
+            width: Some(rules.width),
+            height: Some(rules.height),
+            max_steps: Some(rules.max_steps),
+            stay: Some(rules.stay),
+            spider_collisions: Some(rules.spider_collisions),
+            capture_on_spider_move: Some(rules.capture_on_spider_move),
+            capture_on_fly_landing: Some(rules.capture_on_fly_landing),
+            fly_moves: Some(rules.fly_moves),
+            reset_margin: Some(rules.reset_margin),
+        };
+        toml::to_string(&resolved).expect("configurations always serialise")
+    }
+
+    /// Checks everything and builds the methods.
+    pub fn validate(&self) -> Result<Experiment, ConfigError> {
+        let invalid = |key, why: &str| ConfigError::Invalid {
+            key,
+            why: why.to_owned(),
+        };
+        let rules = self.rules.resolve();
+        rules.validate().map_err(|source| ConfigError::Env {
+            key: "rules",
+            source,
+        })?;
+        if self.spiders.is_empty() {
+            return Err(invalid("spiders", "the list is empty"));
+        }
+        if self.flies.is_empty() {
+            return Err(invalid("flies", "the list is empty"));
+        }
+        if self.methods.is_empty() {
+            return Err(invalid("methods", "the list is empty"));
+        }
+        if self.episodes == 0 {
+            return Err(invalid("episodes", "must be at least 1"));
+        }
+        if let Some(dup) = first_duplicate(&self.methods) {
+            return Err(invalid("methods", &format!("{dup:?} is listed twice")));
+        }
+        if !self.methods.contains(&self.reference) {
+            return Err(invalid(
+                "reference",
+                &format!("{:?} is not one of the methods", self.reference),
+            ));
+        }
+        let mut scenarios = Vec::new();
+        for &n in &self.spiders {
+            for &m in &self.flies {
+                let scenario = Scenario::new(rules, n, m).map_err(|source| ConfigError::Env {
+                    key: if n == 0 { "spiders" } else { "flies" },
+                    source,
+                })?;
+                scenarios.push(scenario);
+            }
+        }
+        let methods = self
+            .methods
+            .iter()
+            .map(|name| builtin(name, &self.params))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Experiment {
+            config: self.clone(),
+            rules,
+            scenarios,
+            methods,
+        })
+    }
+}
+
+fn first_duplicate(names: &[String]) -> Option<&String> {
+    names
+        .iter()
+        .enumerate()
+        .find(|(i, name)| names[..*i].contains(name))
+        .map(|(_, name)| name)
+}
+
+/// A checked experiment: valid rules, every cell a valid scenario, every
+/// method built.
+pub struct Experiment {
+    /// The configuration it was built from.
+    pub config: ExperimentConfig,
+    /// The resolved rules.
+    pub rules: Rules,
+    /// The cells, spiders-major in configuration order.
+    pub scenarios: Vec<Scenario>,
+    /// The methods, in configuration order.
+    pub methods: Vec<Box<dyn Method>>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn error(text: &str) -> String {
+        match ExperimentConfig::from_toml(text).and_then(|c| c.validate().map(drop)) {
+            Ok(()) => panic!("{text:?} was accepted"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    #[test]
+    fn defaults_are_the_papers_grid() {
+        let experiment = ExperimentConfig::from_toml("").unwrap().validate().unwrap();
+        assert_eq!(experiment.scenarios.len(), 40);
+        assert_eq!(experiment.methods.len(), 4);
+    }
+
+    #[test]
+    fn bad_configurations_name_the_key() {
+        assert!(error("episodez = 3").contains("episodez"));
+        assert!(error("episodes = 0").contains("`episodes`"));
+        assert!(error("spiders = []").contains("`spiders`"));
+        assert!(error("methods = [\"closest\", \"greedy\"]").contains("greedy"));
+        assert!(error("methods = [\"closest\", \"closest\"]").contains("twice"));
+        assert!(error("reference = \"random\"\nmethods = [\"closest\"]").contains("`reference`"));
+        assert!(error("flies = [200]").contains("`flies`"));
+        assert!(error("[rules]\nwidth = 0").contains("`rules`"));
+        assert!(error("[rules]\nwdth = 3").contains("wdth"));
+    }
+
+    #[test]
+    fn the_saved_configuration_loads_back_identically() {
+        let config = ExperimentConfig::from_toml("[rules]\npreset = \"ma-gym\"").unwrap();
+        let saved = ExperimentConfig::from_toml(&config.to_toml()).unwrap();
+        assert_eq!(saved.rules.resolve(), config.rules.resolve());
+        assert_eq!(saved.to_toml(), config.to_toml());
+    }
+}

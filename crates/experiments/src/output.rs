@@ -1,0 +1,83 @@
+//! Writes a run folder (SPEC section 7): the resolved configuration, the
+//! machine-readable results, the figures and the Markdown report.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use thiserror::Error;
+
+use crate::config::Experiment;
+use crate::report::{ResultsFile, csv, markdown, paired_lengths};
+use crate::runner::RunResults;
+
+/// Why a run folder could not be written.
+#[derive(Debug, Error)]
+pub enum OutputError {
+    /// A file or folder could not be written.
+    #[error("writing {path}: {source}")]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The CSV writer failed.
+    #[error("writing results.csv: {0}")]
+    Csv(#[from] csv::Error),
+    /// A figure could not be drawn.
+    #[error("drawing {path}: {why}")]
+    Figure {
+        /// The figure's path (without extension).
+        path: PathBuf,
+        /// What went wrong.
+        why: String,
+    },
+}
+
+fn write(path: PathBuf, contents: &str) -> Result<(), OutputError> {
+    fs::write(&path, contents).map_err(|source| OutputError::Io { path, source })
+}
+
+/// The files a run folder holds, relative to it.
+#[derive(Clone, Debug)]
+pub struct RunFiles {
+    /// Every file written, relative to the folder.
+    pub written: Vec<PathBuf>,
+}
+
+/// Writes everything about `results` into `dir` (created if needed).
+pub fn write_run(
+    dir: &Path,
+    experiment: &Experiment,
+    results: &RunResults,
+    wall_seconds: f64,
+) -> Result<RunFiles, OutputError> {
+    fs::create_dir_all(dir).map_err(|source| OutputError::Io {
+        path: dir.to_owned(),
+        source,
+    })?;
+    let mut written = Vec::new();
+    let mut put = |name: &str, contents: &str| {
+        written.push(PathBuf::from(name));
+        write(dir.join(name), contents)
+    };
+    put("config.toml", &experiment.config.to_toml())?;
+    let cells: Vec<_> = results.cells.iter().map(|c| c.result.clone()).collect();
+    let paired = paired_lengths(results, &experiment.config.reference);
+    put("results.csv", &csv(&cells)?)?;
+    let json = ResultsFile {
+        cells,
+        paired: paired.clone(),
+    };
+    put(
+        "results.json",
+        &serde_json::to_string_pretty(&json).expect("results always serialise"),
+    )?;
+    let figures = crate::figures::write_fig2(dir, experiment, results)?;
+    let md = markdown(experiment, results, &paired, wall_seconds, &figures);
+    put("report.md", &md)?;
+    for (_, file) in &figures {
+        written.push(PathBuf::from(file));
+    }
+    Ok(RunFiles { written })
+}

@@ -1,0 +1,216 @@
+//! What a run folder holds besides figures: `results.csv`, `results.json`
+//! and `report.md`.
+
+use std::fmt::Write as _;
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::Experiment;
+use crate::eval::CellResult;
+use crate::runner::RunResults;
+use crate::stats::Estimate;
+
+/// A method's paired difference in episode length against the reference
+/// method on one cell (negative: the method is faster).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PairedDiff {
+    /// The method compared.
+    pub method: String,
+    /// The method it is compared against.
+    pub reference: String,
+    /// Spiders.
+    pub spiders: usize,
+    /// Flies.
+    pub flies: usize,
+    /// Mean of `length(method) − length(reference)` over paired episodes.
+    pub mean: f64,
+    /// Half-width of its 95% confidence interval.
+    pub ci95: f64,
+}
+
+impl PairedDiff {
+    /// Whether the interval excludes zero.
+    pub fn significant(&self) -> bool {
+        Estimate {
+            mean: self.mean,
+            ci95: self.ci95,
+        }
+        .excludes_zero()
+    }
+}
+
+/// Paired differences in episode length of every method against `reference`.
+pub fn paired_lengths(results: &RunResults, reference: &str) -> Vec<PairedDiff> {
+    let lengths = |episodes: &[crate::EpisodeResult]| -> Vec<f64> {
+        episodes.iter().map(|e| f64::from(e.length)).collect()
+    };
+    let mut out = Vec::new();
+    for cell in &results.cells {
+        let r = &cell.result;
+        if r.method == reference {
+            continue;
+        }
+        let Some(base) = results.find(reference, r.spiders, r.flies) else {
+            continue;
+        };
+        let diff = Estimate::paired(&lengths(&cell.episodes), &lengths(&base.episodes));
+        out.push(PairedDiff {
+            method: r.method.clone(),
+            reference: reference.to_owned(),
+            spiders: r.spiders,
+            flies: r.flies,
+            mean: diff.mean,
+            ci95: diff.ci95,
+        });
+    }
+    out
+}
+
+/// `results.json`: every cell's record and every paired comparison.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ResultsFile {
+    /// One record per method × cell.
+    pub cells: Vec<CellResult>,
+    /// Paired differences in episode length against the reference method.
+    pub paired: Vec<PairedDiff>,
+}
+
+/// The records as CSV, one row per method × cell, with a header.
+pub fn csv(cells: &[CellResult]) -> Result<String, csv::Error> {
+    let mut writer = csv::Writer::from_writer(Vec::new());
+    for cell in cells {
+        writer.serialize(cell)?;
+    }
+    let bytes = writer.into_inner().map_err(|e| e.into_error())?;
+    Ok(String::from_utf8(bytes).expect("CSV of numbers and names is UTF-8"))
+}
+
+/// A metric of the report's tables.
+struct Metric {
+    title: &'static str,
+    cell: fn(&CellResult) -> String,
+}
+
+const METRICS: [Metric; 4] = [
+    Metric {
+        title: "Mean episode length (± 95% CI)",
+        cell: |r| format!("{:.2} ± {:.2}", r.mean_length, r.ci95_length),
+    },
+    Metric {
+        title: "Capture rate (share of episodes with every fly captured)",
+        cell: |r| format!("{:.1}%", 100.0 * r.capture_rate),
+    },
+    Metric {
+        title: "Mean team reward (± 95% CI)",
+        cell: |r| format!("{:.1} ± {:.1}", r.mean_reward, r.ci95_reward),
+    },
+    Metric {
+        title: "Mean planning time per step (ms)",
+        cell: |r| format!("{:.4}", r.planning_ms),
+    },
+];
+
+/// The Markdown report: the setup, a table per metric and method (spiders as
+/// rows, flies as columns), and the paired comparison against the reference.
+pub fn markdown(
+    experiment: &Experiment,
+    results: &RunResults,
+    paired: &[PairedDiff],
+    wall_seconds: f64,
+    figures: &[(&str, &str)],
+) -> String {
+    let config = &experiment.config;
+    let mut md = String::new();
+    let _ = writeln!(md, "# Experiment `{}`\n", config.name);
+    let _ = writeln!(
+        md,
+        "Rules `{}`, {}×{} grid, max_steps {}; {} episodes per cell and method, seed {}, \
+         the same initial states for every method; team reward scored with the `{}` scheme. \
+         Wall time {:.1} s. The resolved configuration is `config.toml` beside this file.\n",
+        crate::runner::rules_label(experiment),
+        experiment.rules.width,
+        experiment.rules.height,
+        experiment.rules.max_steps,
+        config.episodes,
+        config.seed,
+        config.reward.scheme.name(),
+        wall_seconds
+    );
+    for (title, file) in figures {
+        let _ = writeln!(md, "![{title}]({file})\n");
+    }
+    for metric in &METRICS {
+        let _ = writeln!(md, "## {}\n", metric.title);
+        for method in &results.methods {
+            let _ = writeln!(md, "### {method}\n");
+            table(&mut md, config, |n, m| {
+                results
+                    .find(method, n, m)
+                    .map_or("–".into(), |c| (metric.cell)(&c.result))
+            });
+        }
+    }
+    let _ = writeln!(
+        md,
+        "## Paired comparison against `{}`\n\nMean paired difference in episode length \
+         (method − {}) with its 95% CI, over the same initial states. **Bold**: the interval \
+         excludes zero. Negative is faster.\n",
+        config.reference, config.reference
+    );
+    for method in results.methods.iter().filter(|m| **m != config.reference) {
+        let _ = writeln!(md, "### {method}\n");
+        table(&mut md, config, |n, m| {
+            paired
+                .iter()
+                .find(|d| d.method == *method && d.spiders == n && d.flies == m)
+                .map_or("–".into(), |d| {
+                    let text = format!("{:+.2} ± {:.2}", d.mean, d.ci95);
+                    if d.significant() {
+                        format!("**{text}**")
+                    } else {
+                        text
+                    }
+                })
+        });
+        let (better, worse, tied) = tally(paired, method);
+        let _ = writeln!(
+            md,
+            "Significantly shorter on {better} cells, longer on {worse}, no significant \
+             difference on {tied}.\n"
+        );
+    }
+    md
+}
+
+fn tally(paired: &[PairedDiff], method: &str) -> (usize, usize, usize) {
+    let mine = paired.iter().filter(|d| d.method == method);
+    let better = mine
+        .clone()
+        .filter(|d| d.significant() && d.mean < 0.0)
+        .count();
+    let worse = mine
+        .clone()
+        .filter(|d| d.significant() && d.mean > 0.0)
+        .count();
+    (better, worse, mine.count() - better - worse)
+}
+
+fn table(md: &mut String, config: &crate::ExperimentConfig, cell: impl Fn(usize, usize) -> String) {
+    let _ = write!(md, "| spiders \\ flies |");
+    for m in &config.flies {
+        let _ = write!(md, " {m} |");
+    }
+    let _ = write!(md, "\n|---|");
+    for _ in &config.flies {
+        let _ = write!(md, "---|");
+    }
+    md.push('\n');
+    for &n in &config.spiders {
+        let _ = write!(md, "| **{n}** |");
+        for &m in &config.flies {
+            let _ = write!(md, " {} |", cell(n, m));
+        }
+        md.push('\n');
+    }
+    md.push('\n');
+}

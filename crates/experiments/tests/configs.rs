@@ -1,0 +1,48 @@
+//! The shipped configurations load, validate and run.
+
+use std::path::{Path, PathBuf};
+
+use pursuit_experiments::{ExperimentConfig, ResultsFile, Silent, run, write_run};
+
+fn config(name: &str) -> ExperimentConfig {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../configs")
+        .join(name);
+    let text = std::fs::read_to_string(&path).unwrap();
+    ExperimentConfig::from_toml(&text).unwrap()
+}
+
+#[test]
+fn paper_toml_is_the_default_configuration() {
+    let paper = config("paper.toml");
+    assert_eq!(paper, ExperimentConfig::default());
+    assert_eq!(paper.validate().unwrap().scenarios.len(), 40);
+}
+
+#[test]
+fn the_smoke_configuration_writes_a_complete_run_folder() {
+    let mut smoke = config("smoke.toml");
+    let dir: PathBuf = std::env::temp_dir().join(format!("pursuit-smoke-{}", std::process::id()));
+    smoke.out = dir.clone();
+    let experiment = smoke.validate().unwrap();
+    let results = run(&experiment, &Silent).unwrap();
+    let files = write_run(&dir, &experiment, &results, 0.0).unwrap();
+    for file in &files.written {
+        let len = std::fs::metadata(dir.join(file)).unwrap().len();
+        assert!(len > 0, "{file:?} is empty");
+    }
+    let json: ResultsFile =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
+    assert_eq!(
+        json.cells.len(),
+        experiment.methods.len() * experiment.scenarios.len()
+    );
+    let csv = std::fs::read_to_string(dir.join("results.csv")).unwrap();
+    assert_eq!(csv.lines().count(), json.cells.len() + 1);
+    let saved = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    let reloaded = ExperimentConfig::from_toml(&saved).unwrap();
+    assert_eq!(reloaded.rules.resolve(), smoke.rules.resolve());
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("## Paired comparison against `closest`"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,0 +1,128 @@
+//! `cargo xtask experiments`: the paper's grid of cells for every method,
+//! written to a run folder.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use pursuit_experiments::{CellResult, ExperimentConfig, Progress, run, write_run};
+
+use crate::cli;
+
+/// Arguments of `cargo xtask experiments`; each flag overrides the configuration.
+#[derive(Args)]
+pub struct ExperimentsArgs {
+    /// The experiment TOML (default: the built-in defaults, identical to configs/paper.toml).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Methods, comma-separated.
+    #[arg(long)]
+    methods: Option<String>,
+    /// Spider counts: `4`, `1,2`, `1-4`.
+    #[arg(long)]
+    spiders: Option<String>,
+    /// Fly counts: `10`, `1,5`, `1-10`.
+    #[arg(long)]
+    flies: Option<String>,
+    /// Episodes per cell and method.
+    #[arg(long)]
+    episodes: Option<u64>,
+    /// Evaluation seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Worker threads (0: every core). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// The run folder.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+impl ExperimentsArgs {
+    fn config(&self) -> Result<ExperimentConfig> {
+        let mut config = match &self.config {
+            Some(path) => {
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("reading configuration {}", path.display()))?;
+                ExperimentConfig::from_toml(&text)
+                    .with_context(|| format!("in configuration {}", path.display()))?
+            }
+            None => ExperimentConfig::default(),
+        };
+        if let Some(methods) = &self.methods {
+            config.methods = methods.split(',').map(|m| m.trim().to_owned()).collect();
+            if !config.methods.contains(&config.reference) {
+                config.reference = config.methods[0].clone();
+            }
+        }
+        if let Some(spiders) = &self.spiders {
+            config.spiders = cli::counts(spiders).context("--spiders")?;
+        }
+        if let Some(flies) = &self.flies {
+            config.flies = cli::counts(flies).context("--flies")?;
+        }
+        config.episodes = self.episodes.unwrap_or(config.episodes);
+        config.seed = self.seed.unwrap_or(config.seed);
+        config.threads = self.threads.unwrap_or(config.threads);
+        config.out = self.out.clone().unwrap_or(config.out);
+        Ok(config)
+    }
+}
+
+/// A progress bar over episodes that also counts finished cells.
+struct Bar {
+    bar: ProgressBar,
+    cells: AtomicUsize,
+    total_cells: usize,
+}
+
+impl Progress for Bar {
+    fn episode_done(&self) {
+        self.bar.inc(1);
+    }
+
+    fn cell_done(&self, result: &CellResult) {
+        let done = self.cells.fetch_add(1, Ordering::Relaxed) + 1;
+        self.bar.set_message(format!(
+            "cells {done}/{} (last: {} {}×{})",
+            self.total_cells, result.method, result.spiders, result.flies
+        ));
+    }
+}
+
+/// Runs the command.
+pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
+    let config = args.config()?;
+    let experiment = config.validate()?;
+    let total_cells = experiment.methods.len() * experiment.scenarios.len();
+    let bar = ProgressBar::new(total_cells as u64 * config.episodes).with_style(
+        ProgressStyle::with_template("[{bar:30}] {percent}% {elapsed} elapsed, ETA {eta} · {msg}")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!("cells 0/{total_cells}"));
+    let progress = Bar {
+        bar,
+        cells: AtomicUsize::new(0),
+        total_cells,
+    };
+    let started = Instant::now();
+    let results = run(&experiment, &progress)?;
+    let wall = started.elapsed().as_secs_f64();
+    progress.bar.finish_and_clear();
+    let files = write_run(&config.out, &experiment, &results, wall)?;
+    println!(
+        "{} methods × {} cells × {} episodes in {wall:.1} s; wrote {}:",
+        experiment.methods.len(),
+        experiment.scenarios.len(),
+        config.episodes,
+        config.out.display()
+    );
+    for file in &files.written {
+        println!("  {}", file.display());
+    }
+    Ok(())
+}
