@@ -21,6 +21,11 @@ pub fn rules(spec: &str) -> Result<Rules> {
     Rules::from_toml(&text).with_context(|| format!("in rules file {spec}"))
 }
 
+/// A value of a kebab-case enum from configuration files, such as `agent-by-agent`.
+pub fn kebab<T: serde::de::DeserializeOwned>(s: &str) -> Result<T, String> {
+    serde_json::from_value(serde_json::Value::String(s.to_owned())).map_err(|e| e.to_string())
+}
+
 /// A list of counts: `3`, `1,2,4`, `1-10` or a mix such as `1-3,8`.
 pub fn counts(spec: &str) -> Result<Vec<usize>> {
     let mut out = Vec::new();

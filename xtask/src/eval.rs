@@ -6,15 +6,16 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pursuit_env::Scenario;
-use pursuit_experiments::{CellResult, Summary, builtin, evaluate};
+use pursuit_experiments::{CellResult, MethodParams, Summary, builtin, evaluate};
 use pursuit_reward::{RewardConfig, Scheme};
+use pursuit_rollout::{BasePolicy, Horizon, RolloutConfig, Search};
 
 use crate::cli;
 
 /// Arguments of `cargo xtask eval`.
 #[derive(Args)]
 pub struct EvalArgs {
-    /// Methods, comma-separated: random, closest, hungarian-greedy.
+    /// Methods, comma-separated: random, closest, hungarian-greedy, rollout.
     #[arg(long, default_value = "closest")]
     method: String,
     /// A rule preset (paper, contact, ma-gym) or a rules TOML file.
@@ -41,6 +42,41 @@ pub struct EvalArgs {
     /// Print one JSON object per evaluated cell, one per line.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    rollout: RolloutArgs,
+}
+
+/// The Rollout planner's parameters (`--method rollout`); unset flags keep
+/// the planner's defaults.
+#[derive(Args)]
+pub struct RolloutArgs {
+    /// Rollout: base-policy steps simulated after the first step.
+    #[arg(long)]
+    depth: Option<u32>,
+    /// Rollout: sampled fly futures per candidate action.
+    #[arg(long)]
+    samples: Option<u32>,
+    /// Rollout: base policy (closest, hungarian-greedy).
+    #[arg(long, value_parser = cli::kebab::<BasePolicy>)]
+    base: Option<BasePolicy>,
+    /// Rollout: horizon (fixed, episode).
+    #[arg(long, value_parser = cli::kebab::<Horizon>)]
+    horizon: Option<Horizon>,
+    /// Rollout: search (agent-by-agent, joint).
+    #[arg(long, value_parser = cli::kebab::<Search>)]
+    search: Option<Search>,
+}
+
+impl RolloutArgs {
+    /// The planner's configuration with these flags applied.
+    pub fn apply(&self, mut config: RolloutConfig) -> RolloutConfig {
+        config.depth = self.depth.unwrap_or(config.depth);
+        config.samples = self.samples.unwrap_or(config.samples);
+        config.base = self.base.unwrap_or(config.base);
+        config.horizon = self.horizon.unwrap_or(config.horizon);
+        config.search = self.search.unwrap_or(config.search);
+        config
+    }
 }
 
 fn parse_scheme(s: &str) -> Result<Scheme, String> {
@@ -55,10 +91,13 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let rules = cli::rules(&args.rules)?;
     let spiders = cli::counts(&args.spiders).context("--spiders")?;
     let flies = cli::counts(&args.flies).context("--flies")?;
+    let params = MethodParams {
+        rollout: args.rollout.apply(RolloutConfig::default()),
+    };
     let methods = args
         .method
         .split(',')
-        .map(|name| builtin(name.trim(), &Default::default()))
+        .map(|name| builtin(name.trim(), &params))
         .collect::<Result<Vec<_>, _>>()?;
     let mut scenarios = Vec::new();
     for &n in &spiders {

@@ -1,17 +1,98 @@
 //! The paper's Fig. 2 from a run: mean episode length and planning time
-//! against the number of flies, a panel per spider count, a line per method.
+//! against the number of flies, a panel per spider count, a line per method
+//! with its 95% confidence band.
 
 use std::path::Path;
 
+use pursuit_plot::{Figure, Panel, Point, Series, write_both};
+
 use crate::config::Experiment;
+use crate::eval::CellResult;
 use crate::output::OutputError;
 use crate::runner::RunResults;
 
+/// One figure of the pair: what to plot and where.
+struct Spec {
+    stem: &'static str,
+    png: &'static str,
+    title: &'static str,
+    y_label: &'static str,
+    log_y: bool,
+    point: fn(&CellResult) -> Point,
+}
+
+const FIG2: [Spec; 2] = [
+    Spec {
+        stem: "fig2_length",
+        png: "fig2_length.png",
+        title: "Mean episode length (95% CI)",
+        y_label: "episode length (steps)",
+        log_y: false,
+        point: |r| Point::new(r.flies as f64, r.mean_length, r.ci95_length),
+    },
+    Spec {
+        stem: "fig2_planning",
+        png: "fig2_planning.png",
+        title: "Planning time per step",
+        y_label: "planning time (ms, log scale)",
+        log_y: true,
+        point: |r| Point::new(r.flies as f64, r.planning_ms, 0.0),
+    },
+];
+
 /// Draws Fig. 2 into `dir`; returns `(title, file)` of each PNG for the report.
 pub fn write_fig2(
-    _dir: &Path,
-    _experiment: &Experiment,
-    _results: &RunResults,
+    dir: &Path,
+    experiment: &Experiment,
+    results: &RunResults,
 ) -> Result<Vec<(&'static str, &'static str)>, OutputError> {
-    Ok(Vec::new())
+    let mut written = Vec::new();
+    for spec in &FIG2 {
+        let figure = fig2(spec, experiment, results);
+        let stem = dir.join(spec.stem);
+        write_both(&figure, &stem).map_err(|e| OutputError::Figure {
+            path: stem.clone(),
+            why: e.to_string(),
+        })?;
+        written.push((spec.title, spec.png));
+    }
+    Ok(written)
+}
+
+fn fig2(spec: &Spec, experiment: &Experiment, results: &RunResults) -> Figure {
+    let config = &experiment.config;
+    let panels = config
+        .spiders
+        .iter()
+        .map(|&n| {
+            let series = results
+                .methods
+                .iter()
+                .map(|method| {
+                    let points = config
+                        .flies
+                        .iter()
+                        .filter_map(|&m| results.find(method, n, m))
+                        .map(|c| (spec.point)(&c.result))
+                        .collect();
+                    Series::new(method.clone(), points)
+                })
+                .collect();
+            let title = if n == 1 {
+                "1 spider".into()
+            } else {
+                format!("{n} spiders")
+            };
+            Panel::new(title, series)
+        })
+        .collect();
+    Figure {
+        title: format!("{} — {}", spec.title, config.name),
+        x_label: "flies".into(),
+        y_label: spec.y_label.into(),
+        panels,
+        columns: config.spiders.len().min(2),
+        log_y: spec.log_y,
+        ..Figure::default()
+    }
 }

@@ -2,6 +2,7 @@
 
 use pursuit_env::{Policy, Scenario};
 use pursuit_heuristics::Heuristic;
+use pursuit_rollout::{Rollout, RolloutConfig, ValidRolloutConfig};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -57,20 +58,52 @@ impl Method for Heuristic {
 }
 
 /// The names of the methods [`builtin`] knows.
-pub const BUILTIN: [&str; 3] = ["random", "closest", "hungarian-greedy"];
+pub const BUILTIN: [&str; 4] = ["random", "closest", "hungarian-greedy", "rollout"];
 
-/// Parameters of the built-in methods that have any.
+/// Parameters of the built-in methods that have any, one table per method.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct MethodParams {}
+pub struct MethodParams {
+    /// The Rollout planner's settings (`[params.rollout]`).
+    pub rollout: RolloutConfig,
+}
 
 /// A built-in method by name, with its parameters from `params`.
-pub fn builtin(name: &str, _params: &MethodParams) -> Result<Box<dyn Method>, MethodError> {
-    match Heuristic::from_name(name) {
-        Some(heuristic) => Ok(Box::new(heuristic)),
-        None => Err(MethodError::Unknown {
+pub fn builtin(name: &str, params: &MethodParams) -> Result<Box<dyn Method>, MethodError> {
+    if let Some(heuristic) = Heuristic::from_name(name) {
+        return Ok(Box::new(heuristic));
+    }
+    match name {
+        "rollout" => {
+            let config = params
+                .rollout
+                .validate()
+                .map_err(|e| MethodError::Other(format!("`params.rollout`: {e}")))?;
+            Ok(Box::new(RolloutMethod(config)))
+        }
+        _ => Err(MethodError::Unknown {
             name: name.to_owned(),
             known: BUILTIN.join(", "),
         }),
+    }
+}
+
+/// The Rollout planner as a method.
+struct RolloutMethod(ValidRolloutConfig);
+
+impl Method for RolloutMethod {
+    fn name(&self) -> String {
+        "rollout".into()
+    }
+
+    fn policy(&self, scenario: &Scenario) -> Result<Box<dyn Policy + Send>, MethodError> {
+        Rollout::new(self.0, scenario)
+            .map(|planner| Box::new(planner) as Box<dyn Policy + Send>)
+            .map_err(|e| MethodError::Unsupported {
+                method: "rollout".into(),
+                spiders: scenario.spiders(),
+                flies: scenario.flies(),
+                why: e.to_string(),
+            })
     }
 }

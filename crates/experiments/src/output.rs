@@ -76,8 +76,10 @@ pub fn write_run(
     let figures = crate::figures::write_fig2(dir, experiment, results)?;
     let md = markdown(experiment, results, &paired, wall_seconds, &figures);
     put("report.md", &md)?;
-    for (_, file) in &figures {
-        written.push(PathBuf::from(file));
+    for (_, png) in &figures {
+        let png = PathBuf::from(png);
+        written.push(png.with_extension("svg"));
+        written.push(png);
     }
     Ok(RunFiles { written })
 }

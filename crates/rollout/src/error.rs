@@ -1,0 +1,34 @@
+//! The planner's error type.
+
+use thiserror::Error;
+
+/// Why a rollout configuration cannot be used. Every message names the
+/// configuration key at fault.
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+pub enum RolloutError {
+    /// `depth = 0`.
+    #[error(
+        "depth must be at least 1 (the base policy is simulated for `depth` steps after the \
+         first joint step), got 0"
+    )]
+    ZeroDepth,
+    /// `samples = 0`.
+    #[error("samples must be at least 1 (the number of sampled fly futures K), got 0")]
+    ZeroSamples,
+    /// `search = "joint"` with more spiders than it can afford.
+    #[error(
+        "search = \"joint\" scores all {actions}^{spiders} joint actions and is limited to at \
+         most {limit} spiders; this scenario has {spiders}: use search = \"agent-by-agent\""
+    )]
+    JointTooLarge {
+        /// Spiders in the scenario.
+        spiders: usize,
+        /// Actions per spider.
+        actions: usize,
+        /// The largest spider count joint rollout accepts.
+        limit: usize,
+    },
+    /// A configuration file that does not parse (unknown key, wrong type, bad syntax).
+    #[error("invalid rollout configuration: {0}")]
+    Toml(String),
+}
