@@ -2,7 +2,7 @@
 
 use pursuit_env::{Policy, Scenario};
 use pursuit_heuristics::Heuristic;
-use pursuit_rollout::{Rollout, RolloutConfig, ValidRolloutConfig};
+use pursuit_rollout::{Rollout, RolloutConfig, Search, ValidRolloutConfig};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -58,7 +58,13 @@ impl Method for Heuristic {
 }
 
 /// The names of the methods [`builtin`] knows.
-pub const BUILTIN: [&str; 4] = ["random", "closest", "hungarian-greedy", "rollout"];
+pub const BUILTIN: [&str; 5] = [
+    "random",
+    "closest",
+    "hungarian-greedy",
+    "rollout",
+    "rollout-joint",
+];
 
 /// Parameters of the built-in methods that have any, one table per method.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -73,34 +79,46 @@ pub fn builtin(name: &str, params: &MethodParams) -> Result<Box<dyn Method>, Met
     if let Some(heuristic) = Heuristic::from_name(name) {
         return Ok(Box::new(heuristic));
     }
-    match name {
-        "rollout" => {
-            let config = params
-                .rollout
-                .validate()
-                .map_err(|e| MethodError::Other(format!("`params.rollout`: {e}")))?;
-            Ok(Box::new(RolloutMethod(config)))
+    let search = match name {
+        "rollout" => params.rollout.search,
+        // Standard joint-action rollout with the same settings otherwise, so
+        // that a report can set it beside the agent-by-agent planner.
+        "rollout-joint" => Search::Joint,
+        _ => {
+            return Err(MethodError::Unknown {
+                name: name.to_owned(),
+                known: BUILTIN.join(", "),
+            });
         }
-        _ => Err(MethodError::Unknown {
-            name: name.to_owned(),
-            known: BUILTIN.join(", "),
-        }),
+    };
+    let config = RolloutConfig {
+        search,
+        ..params.rollout
     }
+    .validate()
+    .map_err(|e| MethodError::Other(format!("`params.rollout`: {e}")))?;
+    Ok(Box::new(RolloutMethod {
+        name: name.to_owned(),
+        config,
+    }))
 }
 
 /// The Rollout planner as a method.
-struct RolloutMethod(ValidRolloutConfig);
+struct RolloutMethod {
+    name: String,
+    config: ValidRolloutConfig,
+}
 
 impl Method for RolloutMethod {
     fn name(&self) -> String {
-        "rollout".into()
+        self.name.clone()
     }
 
     fn policy(&self, scenario: &Scenario) -> Result<Box<dyn Policy + Send>, MethodError> {
-        Rollout::new(self.0, scenario)
+        Rollout::new(self.config, scenario)
             .map(|planner| Box::new(planner) as Box<dyn Policy + Send>)
             .map_err(|e| MethodError::Unsupported {
-                method: "rollout".into(),
+                method: self.name.clone(),
                 spiders: scenario.spiders(),
                 flies: scenario.flies(),
                 why: e.to_string(),
