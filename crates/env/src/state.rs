@@ -10,7 +10,7 @@ use crate::rules::{Rules, Scenario};
 ///
 /// Aligned to four bytes and compared as one `u32`, because the step's hot
 /// loops are cell comparisons.
-#[derive(Clone, Copy, Debug, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[repr(C, align(4))]
 pub struct Cell {
     /// Column.
@@ -23,6 +23,12 @@ impl PartialEq for Cell {
     #[inline]
     fn eq(&self, other: &Cell) -> bool {
         self.key() == other.key()
+    }
+}
+
+impl std::hash::Hash for Cell {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        self.key().hash(state);
     }
 }
 
@@ -113,7 +119,7 @@ impl Action {
 
 /// The full state of one episode. Captured flies keep the cell where they
 /// were captured, with `active` off.
-#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct State {
     /// Completed steps.
     pub t: u32,
@@ -123,6 +129,26 @@ pub struct State {
     pub flies: Vec<Cell>,
     /// Whether each fly is still free.
     pub active: Vec<bool>,
+}
+
+impl Clone for State {
+    fn clone(&self) -> State {
+        State {
+            t: self.t,
+            spiders: self.spiders.clone(),
+            flies: self.flies.clone(),
+            active: self.active.clone(),
+        }
+    }
+
+    /// Reuses `self`'s buffers, so that planners copying states in a hot
+    /// loop allocate nothing.
+    fn clone_from(&mut self, source: &State) {
+        self.t = source.t;
+        self.spiders.clone_from(&source.spiders);
+        self.flies.clone_from(&source.flies);
+        self.active.clone_from(&source.active);
+    }
 }
 
 impl State {

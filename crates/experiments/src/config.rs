@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use pursuit_env::{Rules, RulesFile, Scenario};
+use pursuit_env::{Preset, Rules, RulesFile, Scenario};
 use pursuit_reward::RewardConfig;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -46,7 +46,10 @@ impl Default for ExperimentConfig {
     fn default() -> Self {
         ExperimentConfig {
             name: "paper".into(),
-            rules: RulesFile::default(),
+            rules: RulesFile {
+                preset: Some(Preset::Paper),
+                ..RulesFile::default()
+            },
             spiders: (1..=4).collect(),
             flies: (1..=10).collect(),
             methods: ["random", "closest", "hungarian-greedy", "rollout"]

@@ -7,6 +7,10 @@
 //! - `ma-gym_4x2_k50_episode`: 4 spiders × 2 flies, `ma-gym` rules, 50
 //!   simulations per candidate action to the end of the episode, the setting
 //!   of the public multiagent-rollout code (about 850 ms per step there).
+//!
+//! Times are wall-clock: on a shared machine they include waiting for a
+//! core. `cargo run --release -p pursuit-rollout --example decide` measures
+//! the same decisions in thread CPU time.
 
 use std::hint::black_box;
 

@@ -16,8 +16,8 @@ use crate::config::BasePolicy;
 /// The base policy with whatever buffers it needs.
 #[derive(Clone, Debug)]
 pub(crate) enum Base {
-    /// The free flies' cells, reused from step to step.
-    Closest(Vec<[i32; 2]>),
+    /// The free flies' columns and rows, reused from step to step.
+    Closest(Free),
     /// The allocation's buffers, and a generator the heuristic never reads
     /// (the `Policy` trait asks for one).
     HungarianGreedy(Box<(HungarianGreedy, SimRng)>),
@@ -26,7 +26,7 @@ pub(crate) enum Base {
 impl Base {
     pub(crate) fn new(base: BasePolicy) -> Base {
         match base {
-            BasePolicy::Closest => Base::Closest(Vec::new()),
+            BasePolicy::Closest => Base::Closest(Free::default()),
             BasePolicy::HungarianGreedy => Base::HungarianGreedy(Box::new((
                 HungarianGreedy::default(),
                 SimRng::seed_from_u64(0),
@@ -48,48 +48,50 @@ impl Base {
 }
 
 /// A distance beyond any grid's ([`pursuit_env::MAX_SIDE`] is 1024).
-const FAR: i32 = 1 << 24;
+const FAR: i16 = 1 << 12;
 /// The key distance of a move off the grid, beyond `FAR`.
-const CLOSED: i32 = FAR + 2;
+const CLOSED: i16 = FAR + 2;
+
+/// The free flies of one state, columns and rows apart.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Free {
+    x: Vec<i16>,
+    y: Vec<i16>,
+}
 
 /// `pursuit_heuristics::closest_action` for every spider: for each available
 /// action in index order, the distance from the cell it leads to (off the
 /// grid: never chosen) to the nearest free fly; the smallest wins, ties to
 /// the lowest index; with no free fly, `Up`.
 #[inline]
-pub(crate) fn closest_into(
-    rules: &Rules,
-    state: &State,
-    free: &mut Vec<[i32; 2]>,
-    actions: &mut [Action],
-) {
-    free.clear();
-    free.extend(
-        state
-            .flies
-            .iter()
-            .zip(&state.active)
-            .filter(|(_, a)| **a)
-            .map(|(f, _)| [i32::from(f.x), i32::from(f.y)]),
-    );
-    if free.is_empty() {
+pub(crate) fn closest_into(rules: &Rules, state: &State, free: &mut Free, actions: &mut [Action]) {
+    free.x.clear();
+    free.y.clear();
+    for (fly, _) in state.flies.iter().zip(&state.active).filter(|(_, a)| **a) {
+        // Sides are at most `MAX_SIDE` = 1024, so cells and distances fit.
+        free.x.push(fly.x as i16);
+        free.y.push(fly.y as i16);
+    }
+    if free.x.is_empty() {
         actions.fill(Action::Up);
         return;
     }
     let stay = rules.stay;
-    let (width, height) = (i32::from(rules.width), i32::from(rules.height));
+    let (width, height) = (rules.width, rules.height);
     for (spider, action) in state.spiders.iter().zip(actions.iter_mut()) {
-        let (x, y) = (i32::from(spider.x), i32::from(spider.y));
+        let (x, y) = (spider.x as i16, spider.y as i16);
         // The nearest fly's distance after Up, Left, Down, Right, Stay: a
         // move changes each distance by exactly one.
         let mut nearest = [FAR; 5];
-        for &[fx, fy] in free.iter() {
+        // Columns and rows in separate arrays of 16-bit lanes, so that the
+        // minima vectorise even on baseline x86-64 (SSE2 has `pminsw`).
+        for (&fx, &fy) in free.x.iter().zip(&free.y) {
             let (dx, dy) = (fx - x, fy - y);
             let d = dx.abs() + dy.abs();
-            nearest[0] = nearest[0].min(d + 1 - 2 * i32::from(dy > 0));
-            nearest[1] = nearest[1].min(d + 1 - 2 * i32::from(dx < 0));
-            nearest[2] = nearest[2].min(d + 1 - 2 * i32::from(dy < 0));
-            nearest[3] = nearest[3].min(d + 1 - 2 * i32::from(dx > 0));
+            nearest[0] = nearest[0].min(d + 1 - 2 * i16::from(dy > 0));
+            nearest[1] = nearest[1].min(d + 1 - 2 * i16::from(dx < 0));
+            nearest[2] = nearest[2].min(d + 1 - 2 * i16::from(dy < 0));
+            nearest[3] = nearest[3].min(d + 1 - 2 * i16::from(dx > 0));
             nearest[4] = nearest[4].min(d);
         }
         // Each action's key is its distance, then its index: the smallest
@@ -100,9 +102,9 @@ pub(crate) fn closest_into(
             let distance = if open { nearest[k] } else { CLOSED };
             ((distance as u32) << 3) | k as u32
         };
-        let best = key(y + 1 < height, 0)
+        let best = key(spider.y + 1 < height, 0)
             .min(key(x > 0, 1))
-            .min(key(y > 0, 2).min(key(x + 1 < width, 3)))
+            .min(key(y > 0, 2).min(key(spider.x + 1 < width, 3)))
             .min(if stay { key(true, 4) } else { u32::MAX });
         *action = Action::ALL[(best & 7) as usize];
     }

@@ -115,7 +115,7 @@ pub struct RolloutConfig {
 
 /// The default number of sampled fly futures, chosen by the time budget of
 /// the 40-cell experiment (see the crate README).
-pub const DEFAULT_SAMPLES: u32 = 16;
+pub const DEFAULT_SAMPLES: u32 = 32;
 
 impl Default for RolloutConfig {
     fn default() -> Self {

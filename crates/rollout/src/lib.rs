@@ -5,31 +5,45 @@
 //! with the earlier spiders' choices fixed and the later spiders on the base
 //! policy, by simulating the base policy for every spider for `depth` steps
 //! after that first joint step over `K` sampled fly futures; a score is the
-//! mean number of steps until every fly is captured plus a terminal estimate
-//! for the flies still free at the horizon. That costs about `|A|·N`
-//! candidates per decision, not `|A|^N` (which [`Search::Joint`] scores, for
-//! comparison, up to [`JOINT_MAX_SPIDERS`] spiders).
+//! number of steps until every fly is captured, plus a terminal estimate for
+//! the flies still free at the horizon, summed over the samples (the mean
+//! times `K`). That costs about `|A|·N` candidates per decision, not `|A|^N`
+//! (which [`Search::Joint`] scores, for comparison, up to
+//! [`JOINT_MAX_SPIDERS`] spiders).
 //!
 //! A key design decision of this crate is that candidates are compared on
-//! *common random numbers*: the `K` sample generators are seeded once per
-//! decision from the policy's generator, and sample `k` replays the same
-//! generator for every candidate of every spider, so the difference between
-//! two candidates' scores is the effect of the action, not sampling noise.
-//! With identical simulations the score of "spider `i` on its base action" is
-//! exactly the score spider `i − 1` chose, so it is reused, not recomputed.
-//! Ties keep the base policy's action (which preserves rollout's
-//! cost-improvement property over its base policy), then the lowest action
-//! index. Simulations run the environment's own [`pursuit_env::step`] on
-//! reused buffers and allocate nothing.
+//! *common random numbers*: `K` sample generators are seeded once per
+//! decision from `K` draws of the policy's generator, and sample `k` replays
+//! the same generator for every candidate of every spider, so the difference
+//! between two candidates' scores is the effect of the action, not sampling
+//! noise. Two consequences are exploited, neither of which changes a
+//! decision: the score of "spider `i` on its base action" is exactly the
+//! score spider `i − 1` chose, so it is reused, not recomputed; and since
+//! scores are whole numbers of steps with a known lower bound per sample, a
+//! candidate is abandoned as soon as it can no longer beat the best so far.
+//! Actions whose first step leaves the spiders on the same cells (off-grid
+//! moves, `Stay`, a move blocked by another spider) are scored once.
 //!
-//! The default terminal estimate is the sum over free flies of the nearest
-//! spider's *effective distance*: the Manhattan distance, plus, when it is
-//! even under rules where parity is invariant (the `paper` rules), the steps
-//! that spider needs to bump the nearest wall. A spider at even distance
-//! cannot capture until it is blocked once (the parity trap of
-//! `docs/DECISIONS.md`), and this is what lets the planner see that bumping
-//! a wall now is worth a step. The crate README gives the measurements
-//! behind the choice.
+//! **Ties** keep the base policy's action (which preserves rollout's
+//! cost-improvement property over its base policy), then the lowest action
+//! index (for the joint search: the lowest joint index, spider 0 most
+//! significant).
+//!
+//! Simulations run the environment's own [`pursuit_env::step`] on reused
+//! buffers and allocate nothing; the `closest` base policy is computed for
+//! all spiders at once by an exact re-statement of
+//! `pursuit_heuristics::closest_action` (a test checks that they agree).
+//!
+//! **The terminal estimate** (default [`Terminal::SumMin`] with
+//! [`Parity::Wall`]) is the sum over free flies of the nearest spider's
+//! *effective distance*: the Manhattan distance, plus, when it is even under
+//! rules where parity is invariant (the `paper` rules; see
+//! [`parity_is_invariant`]), the steps that spider needs to bump the nearest
+//! wall (its distance to the edge plus one), since from even distance a
+//! spider cannot capture until it is blocked once (the parity trap of
+//! `docs/DECISIONS.md`). It is capped by the steps left before `max_steps`.
+//! The crate README gives the measurements behind the choice and behind the
+//! default `K` ([`DEFAULT_SAMPLES`]).
 //!
 //! ```
 //! use pursuit_env::{Action, Policy, Scenario, SimRng, State};

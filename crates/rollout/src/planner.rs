@@ -12,19 +12,21 @@ use crate::simulate::{Simulator, copy_state};
 /// Bertsekas's rollout planner as a [`Policy`]; see the crate documentation
 /// for the algorithm, the tie-break and the terminal estimate.
 ///
-/// It keeps no memory between decisions beyond reused buffers, so
-/// [`Policy::reset`] has nothing to clear and a planner reused across
-/// episodes decides exactly as a fresh one.
+/// It keeps no memory between decisions beyond reused buffers (and a
+/// generator for the flies of deduplication probes, whose flies nobody
+/// reads), so [`Policy::reset`] has nothing to clear and a planner reused
+/// across episodes decides exactly as a fresh one.
 #[derive(Clone, Debug)]
 pub struct Rollout {
-    valid: ValidRolloutConfig,
-    config: RolloutConfig,
+    config: ValidRolloutConfig,
     scenario: Scenario,
     scorer: Scorer,
     /// Every spider's base action at the decision's state.
     base: Vec<Action>,
     /// The joint first step being built or scored.
     joint: Vec<Action>,
+    /// The best joint first step so far (joint search).
+    best: Vec<Action>,
     /// Spider-phase outcomes already scored, for deduplication.
     seen_cells: Vec<Cell>,
     seen_joint: HashSet<u128>,
@@ -50,24 +52,22 @@ impl Rollout {
     /// A planner for `scenario`; fails only for `search = "joint"` with more
     /// than [`JOINT_MAX_SPIDERS`] spiders.
     pub fn new(config: ValidRolloutConfig, scenario: &Scenario) -> Result<Rollout, RolloutError> {
-        let config_valid = config;
-        let config = *config.get();
-        check_scenario(&config, scenario)?;
+        check_scenario(config.get(), scenario)?;
         let n = scenario.spiders();
         Ok(Rollout {
             scorer: Scorer {
-                sim: Simulator::new(&config, scenario),
-                samples: Vec::with_capacity(config.samples as usize),
+                sim: Simulator::new(config.get(), scenario),
+                samples: Vec::with_capacity(config.get().samples as usize),
                 rng: SimRng::seed_from_u64(0),
                 probe_rng: SimRng::seed_from_u64(0),
                 lower_bound: 1,
                 prune: true,
             },
-            valid: config_valid,
             config,
             scenario: *scenario,
             base: vec![Action::Up; n],
             joint: vec![Action::Up; n],
+            best: vec![Action::Up; n],
             seen_cells: Vec::with_capacity(Action::ALL.len()),
             seen_joint: HashSet::new(),
         })
@@ -82,7 +82,7 @@ impl Rollout {
 
     /// The configuration in use.
     pub fn config(&self) -> &RolloutConfig {
-        &self.config
+        self.config.get()
     }
 
     /// Spider `i`'s choice, earlier spiders fixed in `self.joint` and later
@@ -135,7 +135,7 @@ impl Rollout {
             .scorer
             .score(&scenario, state, &self.joint, u64::MAX)
             .expect("an unbounded score is never cut short");
-        let mut best = self.base.clone();
+        self.best.copy_from_slice(&self.base);
         self.seen_joint.clear();
         self.seen_joint
             .insert(cells_key(self.scorer.probe(&scenario, state, &self.joint)));
@@ -153,10 +153,10 @@ impl Rollout {
             }
             if let Some(score) = self.scorer.score(&scenario, state, &self.joint, best_score) {
                 best_score = score;
-                best.copy_from_slice(&self.joint);
+                self.best.copy_from_slice(&self.joint);
             }
         }
-        self.joint.copy_from_slice(&best);
+        self.joint.copy_from_slice(&self.best);
     }
 }
 
@@ -224,7 +224,9 @@ impl Scorer {
                 return None;
             }
             self.rng.clone_from(sample);
-            total += self.sim.run(scenario, state, joint, &mut self.rng, budget)?;
+            total += self
+                .sim
+                .run(scenario, state, joint, &mut self.rng, budget)?;
         }
         (total < bound).then_some(total)
     }
@@ -249,16 +251,16 @@ impl Policy for Rollout {
         if *scenario != self.scenario {
             // Built for another scenario: start afresh (a joint search beyond
             // its spider limit cannot serve it).
-            *self = Rollout::new(self.valid, scenario).unwrap_or_else(|e| panic!("{e}"));
+            *self = Rollout::new(self.config, scenario).unwrap_or_else(|e| panic!("{e}"));
         }
         self.scorer.sim.base.act(scenario, state, &mut self.base);
         if state.is_over(scenario.rules()) {
             actions.copy_from_slice(&self.base);
             return;
         }
-        self.scorer
-            .draw(scenario, state, self.config.samples, rng);
-        match self.config.search {
+        let config = *self.config.get();
+        self.scorer.draw(scenario, state, config.samples, rng);
+        match config.search {
             Search::AgentByAgent => self.agent_by_agent(state),
             Search::Joint => self.joint_search(state),
         }

@@ -63,7 +63,7 @@ impl Estimator {
     #[inline]
     fn effective_distance(&self, spider: Cell, fly: Cell) -> u32 {
         let d = spider.manhattan(fly);
-        let even = d % 2 == 0;
+        let even = d.is_multiple_of(2);
         let penalty = match self.parity {
             Some(Parity::Constant) if even => self.penalty,
             Some(Parity::Wall) if even => u32::from(self.wall_distance(spider)) + 1,

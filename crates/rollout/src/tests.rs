@@ -4,15 +4,15 @@ use pursuit_env::{Action, Cell, Env, Policy, Preset, Rules, Scenario, SimRng, St
 use pursuit_heuristics::closest_action;
 use rand::{Rng, SeedableRng};
 
-use crate::base::closest_into;
-use crate::planner::Rollout;
+use crate::base::{Free, closest_into};
 use crate::config::{Horizon, Parity, RolloutConfig, Search, Terminal};
+use crate::planner::Rollout;
 use crate::terminal::Estimator;
 
 #[test]
 fn fast_closest_equals_the_heuristic() {
     let mut rng = SimRng::seed_from_u64(3);
-    let mut free = Vec::new();
+    let mut free = Free::default();
     for round in 0..3000 {
         let preset = Preset::ALL[round % 3];
         let rules = Rules {

@@ -1,9 +1,7 @@
 //! The planner's contract: legal, deterministic, reset-clean, as good as its
 //! base policy where it must be, and configuration errors that name the key.
 
-use pursuit_env::{
-    Action, Cell, Policy, Preset, Rules, Scenario, SimRng, State, StepReport, step,
-};
+use pursuit_env::{Action, Cell, Policy, Preset, Rules, Scenario, SimRng, State, StepReport, step};
 use pursuit_heuristics::ClosestPolicy;
 use pursuit_rollout::{
     BasePolicy, Horizon, Rollout, RolloutConfig, RolloutError, Search, ValidRolloutConfig,
@@ -160,7 +158,13 @@ fn finished_states_do_not_panic() {
     let mut truncated = state.clone();
     state.active.fill(false);
     truncated.t = scenario.rules().max_steps;
-    for config in [small(), RolloutConfig { search: Search::Joint, ..small() }] {
+    for config in [
+        small(),
+        RolloutConfig {
+            search: Search::Joint,
+            ..small()
+        },
+    ] {
         let mut policy = planner(config, &scenario);
         for s in [&state, &truncated] {
             let mut actions = [Action::Stay; 2];
@@ -183,9 +187,15 @@ fn configuration_errors_name_the_key() {
     check("search = \"exhaustive\"", "exhaustive");
     let joint = RolloutConfig::from_toml("search = \"joint\"").unwrap();
     let err = Rollout::new(joint, &Scenario::paper(5, 2).unwrap()).unwrap_err();
-    assert!(matches!(err, RolloutError::JointTooLarge { spiders: 5, .. }));
+    assert!(matches!(
+        err,
+        RolloutError::JointTooLarge { spiders: 5, .. }
+    ));
     let message = err.to_string();
-    assert!(message.contains("joint") && message.contains("agent-by-agent"), "{message}");
+    assert!(
+        message.contains("joint") && message.contains("agent-by-agent"),
+        "{message}"
+    );
     assert!(Rollout::new(joint, &Scenario::paper(4, 2).unwrap()).is_ok());
 }
 
@@ -218,4 +228,14 @@ fn rollout_beats_closest_on_paired_episodes() {
     let closest = mean(&mut ClosestPolicy);
     let rollout = mean(&mut planner(RolloutConfig::default(), &scenario));
     assert!(rollout < closest, "rollout {rollout}, closest {closest}");
+}
+
+#[test]
+fn the_planner_is_send_and_boxes_as_a_policy() {
+    fn send<T: Send>(_: &T) {}
+    let scenario = Scenario::paper(2, 2).unwrap();
+    let planner = planner(small(), &scenario);
+    send(&planner);
+    let boxed: Box<dyn Policy + Send> = Box::new(planner);
+    drop(boxed);
 }
