@@ -32,6 +32,7 @@ mod render;
 mod rules;
 mod state;
 mod step;
+mod transition;
 
 pub use allocation::{AllocationRule, Allocator};
 pub use error::EnvError;
@@ -41,6 +42,7 @@ pub use render::render;
 pub use rules::{FlyMoves, MAX_SIDE, Preset, Rules, RulesFile, Scenario};
 pub use state::{Action, Cell, State};
 pub use step::{Env, MoveOutcome, SpiderEvent, Status, StepReport, step};
+pub use transition::{FlyOutcomes, landing_capture, spider_phase};
 
 /// The random generator used everywhere in the workspace: seeded, portable
 /// and fast.

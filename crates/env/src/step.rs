@@ -6,8 +6,9 @@ use rand::SeedableRng;
 
 use crate::SimRng;
 use crate::error::EnvError;
-use crate::rules::{FlyMoves, Scenario};
+use crate::rules::Scenario;
 use crate::state::{Action, Cell, State};
+use crate::transition::{FlyOutcomes, landing_capture, spider_phase};
 
 /// What happened to one spider's chosen action.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -94,6 +95,10 @@ impl StepReport {
 ///
 /// `actions` holds one action per spider. The random fly moves come from `rng`;
 /// nothing else is random. `report` is overwritten (and resized if needed).
+///
+/// The step is [`spider_phase`] followed by one draw from each free fly's
+/// [`FlyOutcomes`] and the [`landing_capture`] rule: the same definitions an
+/// exact solver enumerates.
 pub fn step<R: Rng + ?Sized>(
     scenario: &Scenario,
     state: &mut State,
@@ -101,32 +106,10 @@ pub fn step<R: Rng + ?Sized>(
     rng: &mut R,
     report: &mut StepReport,
 ) -> Result<Status, EnvError> {
-    let rules = scenario.rules();
-    if actions.len() != state.spiders.len() {
-        return Err(EnvError::ActionCount {
-            expected: state.spiders.len(),
-            got: actions.len(),
-        });
-    }
-    if !rules.stay
-        && let Some(spider) = actions.iter().position(|&a| a == Action::Stay)
-    {
-        return Err(EnvError::StayNotAllowed { spider });
-    }
-    if state.is_over(rules) {
-        return Err(EnvError::EpisodeOver { t: state.t });
-    }
-    if report.spiders.len() != state.spiders.len() || report.captured_by.len() != state.flies.len()
-    {
-        *report = StepReport::new(scenario);
-    }
-    report.flies_before.copy_from_slice(&state.flies);
-    report.captured_by.fill(None);
-    report.captures = 0;
-
-    move_spiders(scenario, state, actions, report);
+    spider_phase(scenario, state, actions, report)?;
     move_flies(scenario, state, rng, report);
 
+    let rules = scenario.rules();
     state.t += 1;
     report.status = if state.all_captured() {
         Status::Terminated
@@ -136,58 +119,6 @@ pub fn step<R: Rng + ?Sized>(
         Status::Running
     };
     Ok(report.status)
-}
-
-fn move_spiders(
-    scenario: &Scenario,
-    state: &mut State,
-    actions: &[Action],
-    report: &mut StepReport,
-) {
-    let rules = scenario.rules();
-    for (i, &action) in actions.iter().enumerate() {
-        let from = state.spiders[i];
-        let outcome = match from.step(action, rules) {
-            None => MoveOutcome::BlockedByEdge,
-            Some(_) if action == Action::Stay => MoveOutcome::Stayed,
-            Some(to) if rules.spider_collisions && state.spiders.contains(&to) => {
-                MoveOutcome::BlockedBySpider
-            }
-            Some(to) => {
-                state.spiders[i] = to;
-                MoveOutcome::Moved
-            }
-        };
-        let to = state.spiders[i];
-        let mut captures = 0;
-        if outcome == MoveOutcome::Moved && rules.capture_on_spider_move && any_fly_at(state, to) {
-            for (j, fly) in state.flies.iter().enumerate() {
-                if state.active[j] && *fly == to {
-                    state.active[j] = false;
-                    report.captured_by[j] = Some(i as u16);
-                    captures += 1;
-                }
-            }
-        }
-        report.spiders[i] = SpiderEvent {
-            from,
-            to,
-            outcome,
-            captures,
-        };
-        report.captures += usize::from(captures);
-    }
-}
-
-/// Whether a free fly is on `cell`: a branch-free scan, since captures are
-/// rare and the scan runs for every moving spider.
-#[inline]
-fn any_fly_at(state: &State, cell: Cell) -> bool {
-    state
-        .flies
-        .iter()
-        .zip(&state.active)
-        .fold(false, |hit, (&fly, &active)| hit | (active & (fly == cell)))
 }
 
 fn move_flies<R: Rng + ?Sized>(
@@ -202,40 +133,14 @@ fn move_flies<R: Rng + ?Sized>(
         if !state.active[j] {
             continue;
         }
-        let from = state.flies[j];
-        let to = match rules.fly_moves {
-            FlyMoves::Neighbours
-                if from.x > 0
-                    && from.y > 0
-                    && from.x + 1 < rules.width
-                    && from.y + 1 < rules.height =>
-            {
-                // Away from the edge every move is open: the same pick as
-                // below, without building the list.
-                let action = Action::MOVES[bits.below(4) as usize];
-                from.step(action, rules).expect("an interior cell")
-            }
-            FlyMoves::Neighbours => {
-                let open = Action::MOVES.map(|a| from.step(a, rules));
-                let count = open.iter().flatten().count() as u32;
-                let pick = bits.below(count) as usize;
-                open.into_iter().flatten().nth(pick).expect("pick < count")
-            }
-            FlyMoves::UniformFive => {
-                let action = Action::ALL[bits.below(5) as usize];
-                from.step(action, rules).unwrap_or(from)
-            }
-        };
+        let outcomes = FlyOutcomes::new(rules, state.flies[j]);
+        let to = outcomes.cells()[bits.below(outcomes.len() as u32) as usize];
         state.flies[j] = to;
-        if rules.capture_on_fly_landing {
-            // Several spiders may share a cell without collisions: the lowest
-            // identity gets the credit, as in ma-gym.
-            if let Some(i) = state.spiders.iter().position(|&s| s == to) {
-                state.active[j] = false;
-                report.captured_by[j] = Some(i as u16);
-                report.spiders[i].captures += 1;
-                report.captures += 1;
-            }
+        if let Some(i) = landing_capture(rules, &state.spiders, to) {
+            state.active[j] = false;
+            report.captured_by[j] = Some(i as u16);
+            report.spiders[i].captures += 1;
+            report.captures += 1;
         }
     }
 }
