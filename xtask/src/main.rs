@@ -4,6 +4,7 @@
 
 mod cli;
 mod eval;
+mod exact;
 mod experiments;
 
 use clap::{Parser, Subcommand};
@@ -23,11 +24,15 @@ enum Command {
     /// Evaluate every method on a grid of cells and write a run folder
     /// (results, report, figures).
     Experiments(experiments::ExperimentsArgs),
+    /// Solve a small scenario exactly (value iteration) and evaluate
+    /// heuristics exactly.
+    Exact(exact::ExactArgs),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Eval(args) => eval::run(&args),
         Command::Experiments(args) => experiments::run_command(&args),
+        Command::Exact(args) => exact::run(&args),
     }
 }
