@@ -15,7 +15,8 @@ use crate::cli;
 /// Arguments of `cargo xtask eval`.
 #[derive(Args)]
 pub struct EvalArgs {
-    /// Methods, comma-separated: random, closest, hungarian-greedy, rollout.
+    /// Methods, comma-separated: random, closest, hungarian-greedy, rollout,
+    /// rollout-joint, optimal (small scenarios only: solved exactly first).
     #[arg(long, default_value = "closest")]
     method: String,
     /// A rule preset (paper, contact, ma-gym) or a rules TOML file.
@@ -93,6 +94,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let flies = cli::counts(&args.flies).context("--flies")?;
     let params = MethodParams {
         rollout: args.rollout.apply(RolloutConfig::default()),
+        ..MethodParams::default()
     };
     let methods = args
         .method

@@ -1,6 +1,9 @@
 //! Methods by name: anything that can produce a policy for a scenario.
 
 use pursuit_env::{Policy, Scenario};
+use std::sync::Mutex;
+
+use pursuit_exact::{ExactConfig, OptimalPolicy, solve};
 use pursuit_heuristics::Heuristic;
 use pursuit_rollout::{Rollout, RolloutConfig, Search, ValidRolloutConfig};
 use serde::{Deserialize, Serialize};
@@ -58,12 +61,13 @@ impl Method for Heuristic {
 }
 
 /// The names of the methods [`builtin`] knows.
-pub const BUILTIN: [&str; 5] = [
+pub const BUILTIN: [&str; 6] = [
     "random",
     "closest",
     "hungarian-greedy",
     "rollout",
     "rollout-joint",
+    "optimal",
 ];
 
 /// Parameters of the built-in methods that have any, one table per method.
@@ -72,12 +76,20 @@ pub const BUILTIN: [&str; 5] = [
 pub struct MethodParams {
     /// The Rollout planner's settings (`[params.rollout]`).
     pub rollout: RolloutConfig,
+    /// The exact solver's settings for `optimal` (`[params.exact]`).
+    pub exact: ExactConfig,
 }
 
 /// A built-in method by name, with its parameters from `params`.
 pub fn builtin(name: &str, params: &MethodParams) -> Result<Box<dyn Method>, MethodError> {
     if let Some(heuristic) = Heuristic::from_name(name) {
         return Ok(Box::new(heuristic));
+    }
+    if name == "optimal" {
+        return Ok(Box::new(OptimalMethod {
+            config: params.exact,
+            solved: Mutex::new(Vec::new()),
+        }));
     }
     let search = match name {
         "rollout" => params.rollout.search,
@@ -123,5 +135,78 @@ impl Method for RolloutMethod {
                 flies: scenario.flies(),
                 why: e.to_string(),
             })
+    }
+}
+
+/// The exact optimal policy (`pursuit-exact`), solved once per scenario on
+/// first use; scenarios too large for the solver's limits are refused.
+struct OptimalMethod {
+    config: ExactConfig,
+    solved: Mutex<Vec<(Scenario, OptimalPolicy)>>,
+}
+
+impl Method for OptimalMethod {
+    fn name(&self) -> String {
+        "optimal".into()
+    }
+
+    fn policy(&self, scenario: &Scenario) -> Result<Box<dyn Policy + Send>, MethodError> {
+        let unsupported = |e: pursuit_exact::ExactError| MethodError::Unsupported {
+            method: "optimal".into(),
+            spiders: scenario.spiders(),
+            flies: scenario.flies(),
+            why: e.to_string(),
+        };
+        // Holding the lock while solving makes other workers wait for the
+        // same solution instead of solving it again.
+        let mut solved = self.solved.lock().expect("no worker panics while solving");
+        if let Some((_, policy)) = solved.iter().find(|(s, _)| s == scenario) {
+            return Ok(Box::new(policy.clone()));
+        }
+        let policy = solve(scenario, &self.config)
+            .and_then(|solution| solution.policy(scenario))
+            .map_err(unsupported)?;
+        solved.push((*scenario, policy.clone()));
+        Ok(Box::new(policy))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_builtin_builds() {
+        for name in BUILTIN {
+            assert_eq!(
+                builtin(name, &MethodParams::default()).unwrap().name(),
+                name
+            );
+        }
+        let err = builtin("greedy", &MethodParams::default()).err().unwrap();
+        assert!(err.to_string().contains("hungarian-greedy"));
+    }
+
+    #[test]
+    fn optimal_serves_small_scenarios_and_refuses_large_ones() {
+        let optimal = builtin("optimal", &MethodParams::default()).unwrap();
+        let small = Scenario::new(
+            pursuit_env::Rules {
+                width: 4,
+                height: 4,
+                ..Default::default()
+            },
+            1,
+            1,
+        )
+        .unwrap();
+        assert!(optimal.policy(&small).is_ok());
+        // The second request is served from the cache.
+        assert!(optimal.policy(&small).is_ok());
+        let large = Scenario::paper(4, 10).unwrap();
+        assert!(matches!(
+            optimal.policy(&large),
+            Err(MethodError::Unsupported { .. })
+        ));
     }
 }
