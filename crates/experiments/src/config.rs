@@ -40,6 +40,29 @@ pub struct ExperimentConfig {
     pub reward: RewardConfig,
     /// Parameters of the methods that have any, one table per method.
     pub params: MethodParams,
+    /// Exact optima for the cells small enough to solve.
+    pub optimum: OptimumConfig,
+}
+
+/// Which cells get an exact optimum (`pursuit-exact`) beside the methods, so
+/// that the report can give every method's optimality gap.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OptimumConfig {
+    /// Whether to solve any cell.
+    pub enabled: bool,
+    /// Solve only cells whose joint state space (after symmetry reductions)
+    /// has at most this many states.
+    pub max_states: u64,
+}
+
+impl Default for OptimumConfig {
+    fn default() -> Self {
+        OptimumConfig {
+            enabled: true,
+            max_states: 1_000_000,
+        }
+    }
 }
 
 impl Default for ExperimentConfig {
@@ -62,6 +85,7 @@ impl Default for ExperimentConfig {
             out: PathBuf::from("runs/paper"),
             reward: RewardConfig::default(),
             params: MethodParams::default(),
+            optimum: OptimumConfig::default(),
         }
     }
 }

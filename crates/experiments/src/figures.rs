@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use pursuit_plot::{Figure, Panel, Point, Series, write_both};
+use pursuit_plot::{Figure, Marker, Panel, Point, Series, write_both};
 
 use crate::config::Experiment;
 use crate::eval::CellResult;
@@ -18,6 +18,8 @@ struct Spec {
     title: &'static str,
     y_label: &'static str,
     log_y: bool,
+    /// Whether the exact optima are drawn as markers.
+    optimum: bool,
     point: fn(&CellResult) -> Point,
 }
 
@@ -28,6 +30,7 @@ const FIG2: [Spec; 2] = [
         title: "Mean episode length (95% CI)",
         y_label: "episode length (steps)",
         log_y: false,
+        optimum: true,
         point: |r| Point::new(r.flies as f64, r.mean_length, r.ci95_length),
     },
     Spec {
@@ -36,6 +39,7 @@ const FIG2: [Spec; 2] = [
         title: "Planning time per step",
         y_label: "planning time (ms, log scale)",
         log_y: true,
+        optimum: false,
         point: |r| Point::new(r.flies as f64, r.planning_ms, 0.0),
     },
 ];
@@ -83,7 +87,16 @@ fn fig2(spec: &Spec, experiment: &Experiment, results: &RunResults) -> Figure {
             } else {
                 format!("{n} spiders")
             };
-            Panel::new(title, series)
+            let mut panel = Panel::new(title, series);
+            if spec.optimum {
+                panel.markers = results
+                    .optima
+                    .iter()
+                    .filter(|o| o.spiders == n)
+                    .map(|o| Marker::new("optimum (exact)", o.flies as f64, o.mean_length))
+                    .collect();
+            }
+            panel
         })
         .collect();
     Figure {

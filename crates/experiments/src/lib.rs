@@ -18,12 +18,12 @@ mod report;
 mod runner;
 mod stats;
 
-pub use config::{ConfigError, Experiment, ExperimentConfig};
+pub use config::{ConfigError, Experiment, ExperimentConfig, OptimumConfig};
 pub use eval::{
     CellResult, EpisodeResult, Summary, episode_rngs, episode_seed, evaluate, run_episode,
 };
 pub use method::{BUILTIN, Method, MethodError, MethodParams, builtin};
 pub use output::{OutputError, RunFiles, write_run};
-pub use report::{PairedDiff, ResultsFile, csv, markdown, paired_lengths};
-pub use runner::{CellOutcome, Progress, RunResults, Silent, rules_label, run};
+pub use report::{Gap, PairedDiff, ResultsFile, csv, gaps, markdown, paired_lengths};
+pub use runner::{CellOutcome, Optimum, Progress, RunResults, Silent, rules_label, run};
 pub use stats::{Estimate, Z95};

@@ -68,6 +68,8 @@ pub fn write_run(
     let json = ResultsFile {
         cells,
         paired: paired.clone(),
+        optima: results.optima.clone(),
+        gaps: crate::report::gaps(results),
     };
     put(
         "results.json",

@@ -66,13 +66,57 @@ pub fn paired_lengths(results: &RunResults, reference: &str) -> Vec<PairedDiff> 
     out
 }
 
-/// `results.json`: every cell's record and every paired comparison.
+/// A method's optimality gap on a solved cell: its mean episode length as a
+/// ratio to the exact optimum, with the ratio's 95% CI half-width (the
+/// optimum is exact, so the interval is the length's divided by it).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Gap {
+    /// The method.
+    pub method: String,
+    /// Spiders.
+    pub spiders: usize,
+    /// Flies.
+    pub flies: usize,
+    /// The exact optimal mean episode length.
+    pub optimum: f64,
+    /// `mean_length / optimum`.
+    pub ratio: f64,
+    /// Half-width of the ratio's 95% confidence interval.
+    pub ci95: f64,
+}
+
+/// Every method's optimality gap on every solved cell.
+pub fn gaps(results: &RunResults) -> Vec<Gap> {
+    results
+        .cells
+        .iter()
+        .filter_map(|cell| {
+            let r = &cell.result;
+            let optimum = results.optimum(r.spiders, r.flies)?.mean_length;
+            Some(Gap {
+                method: r.method.clone(),
+                spiders: r.spiders,
+                flies: r.flies,
+                optimum,
+                ratio: r.mean_length / optimum,
+                ci95: r.ci95_length / optimum,
+            })
+        })
+        .collect()
+}
+
+/// `results.json`: every cell's record, every paired comparison, the exact
+/// optima and the optimality gaps.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ResultsFile {
     /// One record per method × cell.
     pub cells: Vec<CellResult>,
     /// Paired differences in episode length against the reference method.
     pub paired: Vec<PairedDiff>,
+    /// Exact optima of the solved cells.
+    pub optima: Vec<crate::Optimum>,
+    /// Optimality gaps on the solved cells.
+    pub gaps: Vec<Gap>,
 }
 
 /// The records as CSV, one row per method × cell, with a header.
@@ -179,7 +223,55 @@ pub fn markdown(
              difference on {tied}.\n"
         );
     }
+    optimality(&mut md, experiment, results);
     md
+}
+
+/// The optimality-gap section: the exact optima and each method's ratio to them.
+fn optimality(md: &mut String, experiment: &Experiment, results: &RunResults) {
+    if results.optima.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "## Optimality gap\n\nThe exact optimal mean episode length (value iteration, \
+         `pursuit-exact`) of every cell with at most {} joint states, and each method's mean \
+         episode length as a ratio to it (± 95% CI). 1.000 is optimal.\n",
+        experiment.config.optimum.max_states
+    );
+    let _ = writeln!(md, "| cell | optimum | states | solve s |");
+    let _ = writeln!(md, "|---|---|---|---|");
+    for o in &results.optima {
+        let _ = writeln!(
+            md,
+            "| {} × {} | {:.4} | {} | {:.2} |",
+            o.spiders, o.flies, o.mean_length, o.states, o.seconds
+        );
+    }
+    let _ = write!(md, "\n| method |");
+    for o in &results.optima {
+        let _ = write!(md, " {} × {} |", o.spiders, o.flies);
+    }
+    let _ = write!(md, "\n|---|");
+    for _ in &results.optima {
+        let _ = write!(md, "---|");
+    }
+    md.push('\n');
+    let all = gaps(results);
+    for method in &results.methods {
+        let _ = write!(md, "| {method} |");
+        for o in &results.optima {
+            let gap = all
+                .iter()
+                .find(|g| g.method == *method && g.spiders == o.spiders && g.flies == o.flies);
+            let _ = match gap {
+                Some(g) => write!(md, " {:.3} ± {:.3} |", g.ratio, g.ci95),
+                None => write!(md, " – |"),
+            };
+        }
+        md.push('\n');
+    }
+    md.push('\n');
 }
 
 fn tally(paired: &[PairedDiff], method: &str) -> (usize, usize, usize) {

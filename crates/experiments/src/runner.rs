@@ -3,6 +3,7 @@
 
 use pursuit_env::Scenario;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use crate::config::{ConfigError, Experiment};
 use crate::eval::{CellResult, EpisodeResult, Summary, evaluate};
@@ -34,6 +35,21 @@ pub struct CellOutcome {
     pub result: CellResult,
 }
 
+/// The exact optimal mean episode length of one cell.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Optimum {
+    /// Spiders.
+    pub spiders: usize,
+    /// Flies.
+    pub flies: usize,
+    /// Optimal expected episode length from a reset.
+    pub mean_length: f64,
+    /// Joint states solved.
+    pub states: u64,
+    /// Seconds the solve took.
+    pub seconds: f64,
+}
+
 /// Everything a run produced.
 #[derive(Clone, Debug)]
 pub struct RunResults {
@@ -41,6 +57,8 @@ pub struct RunResults {
     pub methods: Vec<String>,
     /// One outcome per method × cell, methods-major, cells in configuration order.
     pub cells: Vec<CellOutcome>,
+    /// Exact optima of the cells small enough to solve.
+    pub optima: Vec<Optimum>,
 }
 
 impl RunResults {
@@ -49,6 +67,13 @@ impl RunResults {
         self.cells.iter().find(|c| {
             c.result.method == method && c.result.spiders == spiders && c.result.flies == flies
         })
+    }
+
+    /// The exact optimum of the cell, if it was solved.
+    pub fn optimum(&self, spiders: usize, flies: usize) -> Option<&Optimum> {
+        self.optima
+            .iter()
+            .find(|o| o.spiders == spiders && o.flies == flies)
     }
 }
 
@@ -110,8 +135,41 @@ pub fn run(experiment: &Experiment, progress: &dyn Progress) -> Result<RunResult
             })
             .collect::<Result<Vec<_>, MethodError>>()
     })?;
+    let optima = pool.install(|| optima(experiment))?;
     Ok(RunResults {
         methods: experiment.methods.iter().map(|m| m.name()).collect(),
         cells,
+        optima,
     })
+}
+
+/// Solves every cell within the configured size exactly.
+fn optima(experiment: &Experiment) -> Result<Vec<Optimum>, ConfigError> {
+    let config = &experiment.config;
+    if !config.optimum.enabled {
+        return Ok(Vec::new());
+    }
+    let exact = &config.params.exact;
+    let small = |s: &Scenario| {
+        pursuit_exact::size(s, exact).is_ok_and(|size| size.states <= config.optimum.max_states)
+    };
+    experiment
+        .scenarios
+        .iter()
+        .filter(|s| small(s))
+        .map(|scenario| {
+            let solution =
+                pursuit_exact::solve(scenario, exact).map_err(|e| ConfigError::Invalid {
+                    key: "optimum",
+                    why: format!("{} × {}: {e}", scenario.spiders(), scenario.flies()),
+                })?;
+            Ok(Optimum {
+                spiders: scenario.spiders(),
+                flies: scenario.flies(),
+                mean_length: solution.mean_over_resets,
+                states: solution.states,
+                seconds: solution.seconds,
+            })
+        })
+        .collect()
 }

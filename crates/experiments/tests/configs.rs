@@ -44,5 +44,11 @@ fn the_smoke_configuration_writes_a_complete_run_folder() {
     assert_eq!(reloaded.rules.resolve(), smoke.rules.resolve());
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(report.contains("## Paired comparison against `closest`"));
+    // 1 × 1 and 2 × 1 are small enough to solve exactly; 1 × 3 and 2 × 3 are not.
+    assert!(report.contains("## Optimality gap"));
+    let solved: Vec<_> = json.optima.iter().map(|o| (o.spiders, o.flies)).collect();
+    assert_eq!(solved, [(1, 1), (2, 1)]);
+    assert!((json.optima[0].mean_length - 7.405_160).abs() < 1e-5);
+    assert_eq!(json.gaps.len(), 2 * experiment.methods.len());
     std::fs::remove_dir_all(&dir).unwrap();
 }
