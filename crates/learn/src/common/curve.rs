@@ -1,0 +1,162 @@
+//! Learning curves and the early-stopping rule of SPEC section 6.
+
+use std::collections::VecDeque;
+
+use serde::{Deserialize, Serialize};
+
+use crate::common::vec_env::EpisodeStats;
+
+/// Where the time of a training run went, cumulative, in seconds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Timing {
+    /// Collecting rollouts: environment steps, observations, rewards and the
+    /// policy's forward passes.
+    pub rollout_secs: f64,
+    /// Of `rollout_secs`, the networks' forward passes (Burn).
+    pub inference_secs: f64,
+    /// Updates: GAE, minibatch gathers, forward and backward passes, clipping, Adam.
+    pub update_secs: f64,
+    /// Environment steps per second of wall time so far.
+    pub steps_per_second: f64,
+}
+
+/// One point of a learning curve, written after every update.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CurvePoint {
+    /// Environment steps so far (over all parallel environments).
+    pub steps: u64,
+    /// Updates so far.
+    pub updates: u64,
+    /// Episodes finished so far.
+    pub episodes: u64,
+    /// Mean team reward of the last (up to) [`EpisodeWindow::CAPACITY`]
+    /// finished episodes; `None` before the first.
+    pub mean_reward: Option<f32>,
+    /// Mean length of the same episodes.
+    pub mean_length: Option<f32>,
+    /// Share of the same episodes that captured every fly.
+    pub capture_rate: Option<f32>,
+    /// Mean clipped surrogate loss over the update's last epoch.
+    pub policy_loss: f32,
+    /// Mean value loss over the update's last epoch.
+    pub value_loss: f32,
+    /// Mean policy entropy over the update's last epoch.
+    pub entropy: f32,
+    /// Wall-clock figures; the only fields that differ between two runs with
+    /// one seed.
+    pub timing: Timing,
+}
+
+impl CurvePoint {
+    /// The point without its wall-clock figures, for comparing runs.
+    pub fn without_timing(mut self) -> CurvePoint {
+        self.timing = Timing::default();
+        self
+    }
+}
+
+/// The most recent finished episodes, the window the curve's means use.
+#[derive(Clone, Debug, Default)]
+pub struct EpisodeWindow {
+    recent: VecDeque<EpisodeStats>,
+    total: u64,
+}
+
+impl EpisodeWindow {
+    /// Episodes in the window (as Stable-Baselines' `ep_rew_mean`).
+    pub const CAPACITY: usize = 100;
+
+    /// Adds finished episodes.
+    pub fn extend(&mut self, finished: &[EpisodeStats]) {
+        for &episode in finished {
+            if self.recent.len() == Self::CAPACITY {
+                self.recent.pop_front();
+            }
+            self.recent.push_back(episode);
+            self.total += 1;
+        }
+    }
+
+    /// Episodes finished so far.
+    pub fn total(&self) -> u64 {
+        self.total
+    }
+
+    fn mean(&self, f: impl Fn(&EpisodeStats) -> f32) -> Option<f32> {
+        (!self.recent.is_empty())
+            .then(|| self.recent.iter().map(f).sum::<f32>() / self.recent.len() as f32)
+    }
+
+    /// Mean team reward.
+    pub fn mean_reward(&self) -> Option<f32> {
+        self.mean(|e| e.reward)
+    }
+
+    /// Mean length.
+    pub fn mean_length(&self) -> Option<f32> {
+        self.mean(|e| e.length as f32)
+    }
+
+    /// Share of episodes that captured every fly.
+    pub fn capture_rate(&self) -> Option<f32> {
+        self.mean(|e| f32::from(u8::from(e.terminated)))
+    }
+}
+
+/// SPEC section 6's rule: stop when the mean episode reward has not
+/// improved for `patience` environment steps (`0`: never).
+#[derive(Clone, Debug)]
+pub struct EarlyStopping {
+    patience: u64,
+    best: Option<(f32, u64)>,
+}
+
+impl EarlyStopping {
+    /// A rule with the given patience.
+    pub fn new(patience: u64) -> EarlyStopping {
+        EarlyStopping {
+            patience,
+            best: None,
+        }
+    }
+
+    /// Records the mean reward after `steps`; returns whether to stop.
+    /// Patience counts from the first measured mean, so a run whose
+    /// episodes take long to finish is not stopped before it starts.
+    pub fn observe(&mut self, steps: u64, mean_reward: Option<f32>) -> bool {
+        let Some(reward) = mean_reward else {
+            return false;
+        };
+        match self.best {
+            Some((best, _)) if reward <= best => {}
+            _ => self.best = Some((reward, steps)),
+        }
+        let (_, since) = self.best.expect("set above");
+        self.patience > 0 && steps - since >= self.patience
+    }
+
+    /// The best mean reward so far and the step it was reached at.
+    pub fn best(&self) -> Option<(f32, u64)> {
+        self.best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stops_after_patience_without_improvement() {
+        let mut rule = EarlyStopping::new(100);
+        assert!(!rule.observe(10, None));
+        assert!(!rule.observe(50, Some(1.0)));
+        assert!(!rule.observe(100, Some(2.0)));
+        assert!(!rule.observe(150, Some(1.5)));
+        assert!(!rule.observe(199, Some(2.0)), "equal is not better");
+        assert!(rule.observe(200, Some(1.9)));
+        assert_eq!(rule.best(), Some((2.0, 100)));
+        let mut never = EarlyStopping::new(0);
+        assert!(!never.observe(1, Some(1.0)));
+        assert!(!never.observe(1_000_000, Some(0.0)));
+    }
+}

@@ -1,0 +1,64 @@
+//! Seed derivation: every random source of a training run is a [`SimRng`]
+//! whose seed is mixed from the run's seed and the source's role, so that two
+//! sources never share a stream and a run is reproducible from one number.
+
+use pursuit_env::SimRng;
+use rand::SeedableRng;
+
+/// What a derived generator is for; part of the seed mix.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u64)]
+pub enum Stream {
+    /// An environment's resets and fly moves (one seed per episode).
+    Episode = 1,
+    /// Action sampling during rollouts.
+    Actions = 2,
+    /// Network initialisation.
+    Init = 3,
+    /// Minibatch shuffling.
+    Shuffle = 4,
+}
+
+/// SplitMix64's finaliser: a bijective mix of 64 bits.
+pub fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The seed of `stream`'s generator number `index` in the run seeded `seed`.
+pub fn derive(seed: u64, stream: Stream, index: u64) -> u64 {
+    mix(mix(mix(seed) ^ stream as u64) ^ index)
+}
+
+/// A generator for `stream`'s number `index` in the run seeded `seed`.
+pub fn rng(seed: u64, stream: Stream, index: u64) -> SimRng {
+    SimRng::seed_from_u64(derive(seed, stream, index))
+}
+
+/// The seed of episode `episode` of parallel environment `env`: both indices
+/// go through the mix, so environments never replay each other's episodes.
+pub fn episode_seed(seed: u64, env: usize, episode: u64) -> u64 {
+    derive(seed, Stream::Episode, mix(env as u64) ^ episode)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn streams_and_indices_differ() {
+        let seeds = [
+            derive(1, Stream::Episode, 0),
+            derive(1, Stream::Actions, 0),
+            derive(1, Stream::Episode, 1),
+            derive(2, Stream::Episode, 0),
+            episode_seed(1, 0, 1),
+            episode_seed(1, 1, 0),
+        ];
+        for (i, a) in seeds.iter().enumerate() {
+            assert!(!seeds[..i].contains(a), "{seeds:?}");
+        }
+    }
+}

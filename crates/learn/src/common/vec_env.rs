@@ -1,0 +1,205 @@
+//! `E` copies of one scenario stepped in lockstep, writing every observation
+//! into flat buffers laid out for one batched forward pass.
+//!
+//! Observations, allocations and rewards come from `pursuit-env` and
+//! `pursuit-reward`; this module only arranges them. Each copy resets itself
+//! when its episode ends (terminated or truncated), from a seed derived from
+//! the run seed, the copy's index and its episode count, so a run is a pure
+//! function of its seed.
+
+use pursuit_env::{
+    Action, AllocationRule, Allocator, ObsConfig, Observer, Scenario, SimRng, State, Status,
+    StepReport, step,
+};
+use pursuit_reward::{RewardConfig, RewardTracker};
+use rand::SeedableRng;
+
+use crate::common::seed::episode_seed;
+use crate::error::LearnError;
+
+/// A finished episode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EpisodeStats {
+    /// Team reward: the sum over spiders and steps.
+    pub reward: f32,
+    /// Steps.
+    pub length: u32,
+    /// Whether every fly was captured.
+    pub terminated: bool,
+}
+
+/// One environment copy with its episode memory.
+#[derive(Clone, Debug)]
+struct Slot {
+    state: State,
+    rng: SimRng,
+    tracker: RewardTracker,
+    allocation: Vec<Option<usize>>,
+    episodes: u64,
+    reward: f32,
+}
+
+/// `E` environments of one scenario; see the module documentation.
+#[derive(Clone, Debug)]
+pub struct VecEnv {
+    scenario: Scenario,
+    observer: Observer,
+    reward: RewardConfig,
+    rule: AllocationRule,
+    allocator: Allocator,
+    report: StepReport,
+    rewards: Vec<f32>,
+    copies: Vec<Slot>,
+    seed: u64,
+}
+
+impl VecEnv {
+    /// `envs` copies of `scenario`, each reset from its first episode seed.
+    pub fn new(
+        scenario: Scenario,
+        obs: ObsConfig,
+        reward: RewardConfig,
+        envs: usize,
+        seed: u64,
+    ) -> Result<VecEnv, LearnError> {
+        let observer = Observer::new(scenario, obs)?;
+        let n = scenario.spiders();
+        let slot = Slot {
+            state: State::random(&scenario, &mut SimRng::seed_from_u64(0)),
+            rng: SimRng::seed_from_u64(0),
+            tracker: RewardTracker::new(&scenario),
+            allocation: vec![None; n],
+            episodes: 0,
+            reward: 0.0,
+        };
+        let mut venv = VecEnv {
+            scenario,
+            observer,
+            reward,
+            rule: reward.scheme.allocation(),
+            allocator: Allocator::new(),
+            report: StepReport::new(&scenario),
+            rewards: vec![0.0; n],
+            copies: vec![slot; envs],
+            seed,
+        };
+        for e in 0..envs {
+            venv.reset(e);
+        }
+        Ok(venv)
+    }
+
+    fn reset(&mut self, e: usize) {
+        let copy = &mut self.copies[e];
+        copy.rng = SimRng::seed_from_u64(episode_seed(self.seed, e, copy.episodes));
+        copy.episodes += 1;
+        copy.state = State::random(&self.scenario, &mut copy.rng);
+        copy.tracker.reset(&copy.state);
+        copy.reward = 0.0;
+        self.allocator
+            .allocate(&copy.state, self.rule, &mut copy.allocation);
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The encoder (lengths of the observations).
+    pub fn observer(&self) -> &Observer {
+        &self.observer
+    }
+
+    /// Number of copies, `E`.
+    pub fn len(&self) -> usize {
+        self.copies.len()
+    }
+
+    /// Whether there are no copies.
+    pub fn is_empty(&self) -> bool {
+        self.copies.is_empty()
+    }
+
+    /// Writes every actor observation, agent-major (`[N, E, agent_len]`: the
+    /// layout of a bank with one network per spider), and every global state
+    /// (`[E, global_len]`).
+    pub fn observe(&self, actor: &mut [f32], global: &mut [f32]) {
+        let (a_len, g_len) = (self.observer.agent_len(), self.observer.global_len());
+        let envs = self.copies.len();
+        for (e, copy) in self.copies.iter().enumerate() {
+            for i in 0..self.scenario.spiders() {
+                let at = (i * envs + e) * a_len;
+                self.observer.write_agent(
+                    &copy.state,
+                    &copy.allocation,
+                    i,
+                    &mut actor[at..at + a_len],
+                );
+            }
+            self.observer.write_global(
+                &copy.state,
+                &copy.allocation,
+                &mut global[e * g_len..(e + 1) * g_len],
+            );
+        }
+    }
+
+    /// Steps every copy with its spiders' actions (`actions[e · N + i]`),
+    /// writing each spider's reward (`rewards[e · N + i]`) and each copy's
+    /// status. Where an episode was truncated, the global state it ended in
+    /// goes to `final_global[e · global_len ..]` (for the critic's bootstrap)
+    /// before the copy resets; finished episodes are appended to `finished`.
+    pub fn step(
+        &mut self,
+        actions: &[Action],
+        rewards: &mut [f32],
+        status: &mut [Status],
+        final_global: &mut [f32],
+        finished: &mut Vec<EpisodeStats>,
+    ) -> Result<(), LearnError> {
+        let n = self.scenario.spiders();
+        let g_len = self.observer.global_len();
+        for e in 0..self.copies.len() {
+            let copy = &mut self.copies[e];
+            let outcome = step(
+                &self.scenario,
+                &mut copy.state,
+                &actions[e * n..(e + 1) * n],
+                &mut copy.rng,
+                &mut self.report,
+            )?;
+            copy.tracker.reward(
+                &self.reward,
+                &self.scenario,
+                &self.report,
+                &copy.state,
+                &copy.allocation,
+                &mut self.rewards,
+            );
+            rewards[e * n..(e + 1) * n].copy_from_slice(&self.rewards);
+            copy.reward += self.rewards.iter().sum::<f32>();
+            status[e] = outcome;
+            if outcome.is_over() {
+                finished.push(EpisodeStats {
+                    reward: copy.reward,
+                    length: copy.state.t,
+                    terminated: outcome == Status::Terminated,
+                });
+                if outcome == Status::Truncated {
+                    self.allocator
+                        .allocate(&copy.state, self.rule, &mut copy.allocation);
+                    self.observer.write_global(
+                        &copy.state,
+                        &copy.allocation,
+                        &mut final_global[e * g_len..(e + 1) * g_len],
+                    );
+                }
+                self.reset(e);
+            } else {
+                self.allocator
+                    .allocate(&copy.state, self.rule, &mut copy.allocation);
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,52 @@
+//! Learned Spiders-and-Flies policies (SPEC section 6): MAPPO, with the
+//! shared machinery a DQN learner will reuse, on the Burn deep-learning
+//! framework.
+//!
+//! A key design decision of this crate is that Burn sees only a few large
+//! tensor operations: `E` environments × `N` spiders go through the actors
+//! in one forward pass, the `N` dedicated actors are one *bank* of stacked
+//! weights (one batched matrix product per layer, whatever `N` is), and
+//! everything small (action sampling, GAE, minibatch gathers) runs on the
+//! host in plain loops. On CPU backends Burn's per-operation overhead, not
+//! arithmetic, bounds the speed of networks this small.
+//!
+//! The actors read their observation through a *fly-slot encoder*
+//! ([`common::network::SlotEncoder`]): one small layer shared by every fly
+//! slot and summed over them, so that a rule learnt about one fly ("my
+//! assigned fly is to my right, at odd distance") holds for all ten slots.
+//! On 4 spiders × 10 flies it is the difference between a policy slower
+//! than the `closest` heuristic and one twice as fast (see
+//! `MappoConfig::fly_encoder`).
+//!
+//! Observations, allocations and rewards come from `pursuit-env` and
+//! `pursuit-reward`; nothing here re-derives them. Every random source is
+//! a `SimRng` seeded from the run's seed (network initialisation included:
+//! weights are drawn on the host, not by Burn's process-wide generator),
+//! so a training run is reproducible bit for bit. Nothing here prints.
+//!
+//! Speed notes: the `flex` backend trains about 1.5 times faster than
+//! `ndarray` here; and glibc's allocator returns freed tensor memory to the
+//! kernel and faults it back in, which costs a fifth of the time unless the
+//! process starts with `MALLOC_TRIM_THRESHOLD_=268435456` (or a binary
+//! installs another global allocator).
+//!
+//! ```no_run
+//! use pursuit_env::Scenario;
+//! use pursuit_learn::mappo::{self, Sampling, ValidMappoConfig};
+//!
+//! let config = ValidMappoConfig::paper();
+//! let scenario = Scenario::paper(4, 10)?;
+//! let (model, curve) = mappo::train(&config, scenario, 7, &mut |_| {})?;
+//! model.save("runs/mappo-4x10")?;
+//! let policy = model.policy(&scenario, Sampling::Greedy)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod common;
+mod error;
+pub mod mappo;
+
+pub use common::backend::Backend;
+pub use common::curve::{CurvePoint, Timing};
+pub use error::LearnError;
+pub use mappo::{MappoConfig, MappoModel, MappoPolicy, ValidMappoConfig, train};

@@ -1,0 +1,382 @@
+//! MAPPO's training loop: collect a rollout from `E` environments with the
+//! current actors, estimate advantages with the centralised critic, and
+//! improve both networks with PPO-clip for a few epochs of minibatches.
+
+use std::time::Instant;
+
+use burn::module::Module;
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::tensor::{Device, Tensor, TensorData};
+use pursuit_env::{Action, Scenario, SimRng, Status};
+use rand::Rng;
+
+use super::hyperparams::{Credit, ValidMappoConfig};
+use super::loss::{LossWeights, losses};
+use super::model::{MappoModel, MappoNet, ModelSpec, NetShape};
+use crate::common::buffer::{BufferShape, MinibatchData, RolloutBuffer};
+use crate::common::clip::clip_global_norm;
+use crate::common::curve::{CurvePoint, EarlyStopping, EpisodeWindow, Timing};
+use crate::common::seed::{Stream, rng};
+use crate::common::vec_env::{EpisodeStats, VecEnv};
+use crate::error::LearnError;
+
+/// Trains MAPPO on `scenario` and returns the final model and its learning
+/// curve; `progress` sees every curve point as it is made (nothing here
+/// prints).
+///
+/// The run is a pure function of `(config, scenario, seed)`: environment
+/// resets and fly moves, action sampling, minibatch shuffling and network
+/// initialisation all draw from generators derived from `seed`, and every
+/// Burn backend used runs single-threaded. Only [`CurvePoint::timing`]
+/// differs between two runs.
+///
+/// Training stops after `total_steps` environment steps, or earlier by
+/// SPEC section 6's rule (see [`EarlyStopping`]); the step count is rounded
+/// up to whole updates.
+pub fn train(
+    config: &ValidMappoConfig,
+    scenario: Scenario,
+    seed: u64,
+    progress: &mut dyn FnMut(&CurvePoint),
+) -> Result<(MappoModel, Vec<CurvePoint>), LearnError> {
+    let spec = ModelSpec::new(config, &scenario, seed);
+    let shape = spec.shape()?;
+    let device = config.backend.device();
+    let train_device = device.clone().autodiff();
+    let mut net = MappoNet::init(&shape, &mut rng(seed, Stream::Init, 0), &train_device);
+    let mut optim = AdamConfig::new().with_epsilon(1e-5).init();
+    let mut run = Run::new(config, &spec, &shape, seed, device.clone())?;
+    let mut curve = Vec::new();
+    let mut stopping = EarlyStopping::new(config.patience);
+    let start = Instant::now();
+    while run.steps < config.total_steps {
+        let rollout_start = Instant::now();
+        run.collect(&net.valid())?;
+        run.timing.rollout_secs += rollout_start.elapsed().as_secs_f64();
+        let update_start = Instant::now();
+        let diagnostics;
+        (net, diagnostics) = run.update(net, &mut optim, &train_device);
+        run.timing.update_secs += update_start.elapsed().as_secs_f64();
+        run.timing.steps_per_second = run.steps as f64 / start.elapsed().as_secs_f64();
+        let point = run.point(diagnostics);
+        progress(&point);
+        curve.push(point);
+        if stopping.observe(run.steps, point.mean_reward) {
+            break;
+        }
+    }
+    let net = net.valid();
+    Ok((MappoModel { net, spec, shape }, curve))
+}
+
+/// Mean losses of an update's last epoch: policy, value, entropy.
+type Diagnostics = [f32; 3];
+
+/// The state of a run between updates.
+struct Run<'a> {
+    config: &'a ValidMappoConfig,
+    shape: &'a NetShape,
+    device: Device,
+    venv: VecEnv,
+    buffer: RolloutBuffer,
+    actions: Vec<Action>,
+    rewards: Vec<f32>,
+    status: Vec<Status>,
+    final_global: Vec<f32>,
+    finished: Vec<EpisodeStats>,
+    /// `(t, e)` of every truncation in the rollout, and its final global state.
+    truncated: Vec<(usize, usize)>,
+    truncated_global: Vec<f32>,
+    window: EpisodeWindow,
+    action_rng: SimRng,
+    shuffle_rng: SimRng,
+    indices: Vec<usize>,
+    minibatch: MinibatchData,
+    steps: u64,
+    updates: u64,
+    timing: Timing,
+}
+
+impl<'a> Run<'a> {
+    fn new(
+        config: &'a ValidMappoConfig,
+        spec: &ModelSpec,
+        shape: &'a NetShape,
+        seed: u64,
+        device: Device,
+    ) -> Result<Run<'a>, LearnError> {
+        let scenario = spec.scenario()?;
+        let venv = VecEnv::new(
+            scenario,
+            spec.config.obs.to_obs_config(),
+            config.reward,
+            config.envs,
+            seed,
+        )?;
+        let observer = venv.observer();
+        let (n, e) = (scenario.spiders(), config.envs);
+        let buffer = RolloutBuffer::new(BufferShape {
+            horizon: config.horizon(),
+            envs: e,
+            spiders: n,
+            values: shape.values(),
+            agent_len: observer.agent_len(),
+            global_len: observer.global_len(),
+        });
+        Ok(Run {
+            config,
+            shape,
+            device,
+            actions: vec![Action::Up; e * n],
+            rewards: vec![0.0; e * n],
+            status: vec![Status::Running; e],
+            final_global: vec![0.0; e * observer.global_len()],
+            finished: Vec::new(),
+            truncated: Vec::new(),
+            truncated_global: Vec::new(),
+            window: EpisodeWindow::default(),
+            action_rng: rng(seed, Stream::Actions, 0),
+            shuffle_rng: rng(seed, Stream::Shuffle, 0),
+            indices: (0..buffer.samples()).collect(),
+            minibatch: MinibatchData::default(),
+            buffer,
+            venv,
+            steps: 0,
+            updates: 0,
+            timing: Timing::default(),
+        })
+    }
+
+    /// Fills the buffer with `T` steps of every environment, sampling the
+    /// actors' actions, then computes next values and advantages.
+    fn collect(&mut self, net: &MappoNet) -> Result<(), LearnError> {
+        let s = self.buffer.shape;
+        let (n, e, k, a) = (s.spiders, s.envs, s.values, self.shape.actions());
+        let mut logp_row = vec![0.0f32; a];
+        for t in 0..s.horizon {
+            let (actor, global) = step_slices(&mut self.buffer, t);
+            self.venv.observe(actor, global);
+            let inference = Instant::now();
+            let logits = forward_logits(net, self.shape, actor, [n, e, s.agent_len], &self.device);
+            let values = forward_values(net, self.shape, global, [e, s.global_len], &self.device);
+            self.timing.inference_secs += inference.elapsed().as_secs_f64();
+            self.buffer.values[t * e * k..(t + 1) * e * k].copy_from_slice(&values);
+            for env in 0..e {
+                for i in 0..n {
+                    let row = (i * e + env) * a;
+                    log_softmax_into(&logits[row..row + a], &mut logp_row);
+                    let action = sample(&logp_row, &mut self.action_rng);
+                    let at = (t * e + env) * n + i;
+                    self.buffer.actions[at] = action as u8;
+                    self.buffer.logp[at] = logp_row[action];
+                    self.actions[env * n + i] = Action::ALL[action];
+                }
+            }
+            self.venv.step(
+                &self.actions,
+                &mut self.rewards,
+                &mut self.status,
+                &mut self.final_global,
+                &mut self.finished,
+            )?;
+            self.record_step(t);
+        }
+        let mut actor = vec![0.0f32; n * e * s.agent_len];
+        let mut global = vec![0.0f32; e * s.global_len];
+        self.venv.observe(&mut actor, &mut global);
+        let inference = Instant::now();
+        let bootstrap = forward_values(net, self.shape, &global, [e, s.global_len], &self.device);
+        self.bootstrap_truncations(net);
+        self.timing.inference_secs += inference.elapsed().as_secs_f64();
+        self.buffer.fill_next_values(&bootstrap);
+        self.buffer
+            .compute_advantages(self.config.gamma, self.config.gae_lambda);
+        if self.config.normalize_advantages {
+            self.buffer.normalize_advantages();
+        }
+        self.window.extend(&self.finished);
+        self.finished.clear();
+        self.steps += self.config.steps_per_update as u64;
+        Ok(())
+    }
+
+    /// Copies step `t`'s rewards and statuses into the buffer, and keeps the
+    /// final states of truncated episodes for their bootstrap.
+    fn record_step(&mut self, t: usize) {
+        let s = self.buffer.shape;
+        let (n, e, k, g) = (s.spiders, s.envs, s.values, s.global_len);
+        let scale = self.config.reward_scale;
+        for env in 0..e {
+            let rewards = &self.rewards[env * n..(env + 1) * n];
+            let out = &mut self.buffer.rewards[(t * e + env) * k..(t * e + env + 1) * k];
+            match self.config.credit {
+                Credit::Individual => out
+                    .iter_mut()
+                    .zip(rewards)
+                    .for_each(|(o, r)| *o = r * scale),
+                Credit::Team => out[0] = rewards.iter().sum::<f32>() * scale,
+            }
+            self.buffer.status[t * e + env] = self.status[env];
+            if self.status[env] == Status::Truncated {
+                self.truncated.push((t, env));
+                self.truncated_global
+                    .extend_from_slice(&self.final_global[env * g..(env + 1) * g]);
+            }
+        }
+    }
+
+    /// One critic pass over every truncated episode's final state: the
+    /// next value of a truncated step.
+    fn bootstrap_truncations(&mut self, net: &MappoNet) {
+        if self.truncated.is_empty() {
+            return;
+        }
+        let s = self.buffer.shape;
+        let (e, k) = (s.envs, s.values);
+        let rows = self.truncated.len();
+        let values = forward_values(
+            net,
+            self.shape,
+            &self.truncated_global,
+            [rows, s.global_len],
+            &self.device,
+        );
+        for (j, &(t, env)) in self.truncated.iter().enumerate() {
+            let at = (t * e + env) * k;
+            self.buffer.next_values[at..at + k].copy_from_slice(&values[j * k..(j + 1) * k]);
+        }
+        self.truncated.clear();
+        self.truncated_global.clear();
+    }
+
+    /// `epochs` passes of shuffled minibatches over the buffer.
+    fn update(
+        &mut self,
+        mut net: MappoNet,
+        optim: &mut ModuleOptimizer,
+        device: &Device,
+    ) -> (MappoNet, Diagnostics) {
+        let c = self.config;
+        let weights = LossWeights {
+            clip: c.clip,
+            value_coef: c.value_coef,
+            entropy_coef: c.entropy_coef,
+        };
+        let mut last_epoch = Vec::new();
+        for epoch in 0..c.epochs {
+            shuffle(&mut self.indices, &mut self.shuffle_rng);
+            for chunk in self.indices.chunks(c.minibatch) {
+                self.buffer.gather(chunk, &mut self.minibatch);
+                let batch = self.minibatch.to_tensors(device);
+                let terms = losses(&net, self.shape, batch, weights);
+                if epoch + 1 == c.epochs {
+                    last_epoch.push(Tensor::cat(
+                        vec![
+                            terms.policy.detach(),
+                            terms.value.detach(),
+                            terms.entropy.detach(),
+                        ],
+                        0,
+                    ));
+                }
+                let mut grads = GradientsParams::from_grads(terms.total.backward(), &net);
+                clip_global_norm(&net.actor, &mut grads, c.max_grad_norm);
+                clip_global_norm(&net.critic, &mut grads, c.max_grad_norm);
+                net = optim.step(c.learning_rate, net, grads);
+            }
+        }
+        self.updates += 1;
+        let means = Tensor::stack::<2>(last_epoch, 0).mean_dim(0).into_data();
+        let means = means.as_slice::<f32>().expect("f32 losses");
+        (net, [means[0], means[1], means[2]])
+    }
+
+    fn point(&self, [policy_loss, value_loss, entropy]: Diagnostics) -> CurvePoint {
+        CurvePoint {
+            steps: self.steps,
+            updates: self.updates,
+            episodes: self.window.total(),
+            mean_reward: self.window.mean_reward(),
+            mean_length: self.window.mean_length(),
+            capture_rate: self.window.capture_rate(),
+            policy_loss,
+            value_loss,
+            entropy,
+            timing: self.timing,
+        }
+    }
+}
+
+/// Step `t`'s actor observations and global states in the buffer.
+fn step_slices(buffer: &mut RolloutBuffer, t: usize) -> (&mut [f32], &mut [f32]) {
+    let s = buffer.shape;
+    let actor = s.spiders * s.envs * s.agent_len;
+    let global = s.envs * s.global_len;
+    (
+        &mut buffer.actor_obs[t * actor..(t + 1) * actor],
+        &mut buffer.global[t * global..(t + 1) * global],
+    )
+}
+
+/// Actor logits `[N · B, actions]` (agent-major) of observations `[N, B, len]`, on the host.
+pub(crate) fn forward_logits(
+    net: &MappoNet,
+    shape: &NetShape,
+    obs: &[f32],
+    dims: [usize; 3],
+    device: &Device,
+) -> Vec<f32> {
+    let input = Tensor::<3>::from_data(TensorData::new(obs.to_vec(), dims), device);
+    host(net.logits(shape, input))
+}
+
+/// Critic values `[B, K]` of global states `[B, len]`, on the host.
+pub(crate) fn forward_values(
+    net: &MappoNet,
+    shape: &NetShape,
+    global: &[f32],
+    dims: [usize; 2],
+    device: &Device,
+) -> Vec<f32> {
+    let input = Tensor::<2>::from_data(TensorData::new(global.to_vec(), dims), device);
+    host(net.values(shape, input))
+}
+
+fn host(tensor: Tensor<2>) -> Vec<f32> {
+    tensor
+        .into_data()
+        .try_into_vec::<f32>()
+        .expect("f32 network outputs")
+}
+
+/// `out = logits − logsumexp(logits)`, computed stably.
+pub(crate) fn log_softmax_into(logits: &[f32], out: &mut [f32]) {
+    let max = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let sum: f32 = logits.iter().map(|&l| (l - max).exp()).sum();
+    let log_sum = max + sum.ln();
+    for (o, &l) in out.iter_mut().zip(logits) {
+        *o = l - log_sum;
+    }
+}
+
+/// An index drawn with probabilities `exp(logp)`.
+pub(crate) fn sample(logp: &[f32], rng: &mut SimRng) -> usize {
+    let u: f32 = rng.random();
+    let mut cumulative = 0.0;
+    for (i, &l) in logp.iter().enumerate() {
+        cumulative += l.exp();
+        if u < cumulative {
+            return i;
+        }
+    }
+    // Rounding left the total just under 1: the last action takes the rest.
+    logp.len() - 1
+}
+
+/// Fisher–Yates.
+fn shuffle(indices: &mut [usize], rng: &mut SimRng) {
+    for i in (1..indices.len()).rev() {
+        let j = rng.random_range(0..=i);
+        indices.swap(i, j);
+    }
+}

@@ -1,0 +1,324 @@
+//! MAPPO's hyper-parameters: [`MappoConfig`] deserialises freely (TOML,
+//! unknown keys rejected, every key optional with the paper's value as
+//! default) and [`MappoConfig::check`] turns it into the [`ValidMappoConfig`]
+//! that training accepts, so an invalid configuration never reaches the loop.
+
+use pursuit_env::ObsConfig;
+use pursuit_reward::RewardConfig;
+use serde::{Deserialize, Serialize};
+
+use super::errors::MappoParamsError;
+use crate::common::backend::Backend;
+use crate::common::network::Activation;
+
+/// One actor per spider or one for all.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ActorSharing {
+    /// A dedicated actor per spider (the paper's decentralised actors),
+    /// stacked so that all run in one batched product per layer.
+    #[default]
+    Dedicated,
+    /// One actor shared by every spider; the one-hot identity in its
+    /// observation tells the spiders apart.
+    Shared,
+}
+
+/// Which return the centralised critic estimates, and so whose advantage
+/// each spider's actor follows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Credit {
+    /// `V(s)` has one output per spider, the return of that spider's own
+    /// shaped reward; spider `i` follows its own advantage.
+    #[default]
+    Individual,
+    /// `V(s)` estimates the team return (the sum over spiders); every spider
+    /// follows the team's advantage.
+    Team,
+}
+
+/// The observation switches of SPEC section 5 (`pursuit_env::ObsConfig`)
+/// with this learner's defaults: the parity and blocked bits on, because the
+/// parity trap (docs/DECISIONS.md) is what a network fed coordinates finds
+/// hardest. A table of its own so that `[obs] parity = false` keeps the
+/// other switches at these defaults, not at `ObsConfig`'s.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ObsSwitches {
+    /// Fly slots; unset means the training scenario's fly count. A model
+    /// serves scenarios with up to this many flies.
+    pub max_flies: Option<usize>,
+    /// Per fly slot, the parity of the spider–fly distance.
+    pub parity: bool,
+    /// Per action, whether the move is blocked right now.
+    pub blocked: bool,
+}
+
+impl Default for ObsSwitches {
+    fn default() -> Self {
+        ObsSwitches {
+            max_flies: None,
+            parity: true,
+            blocked: true,
+        }
+    }
+}
+
+impl ObsSwitches {
+    /// The environment's form of the switches.
+    pub fn to_obs_config(self) -> ObsConfig {
+        ObsConfig {
+            max_flies: self.max_flies,
+            parity: self.parity,
+            blocked: self.blocked,
+        }
+    }
+}
+
+/// Every MAPPO setting; see the module documentation. Defaults are the
+/// paper's where it gives one (learning rate, clip, γ, λ, steps per update,
+/// epochs, minibatch, budget, patience) and common PPO practice elsewhere.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MappoConfig {
+    /// Burn backend of the networks.
+    pub backend: Backend,
+    /// Adam's learning rate (paper: 3e-4).
+    pub learning_rate: f64,
+    /// PPO's clip range ε (paper: 0.2).
+    pub clip: f32,
+    /// Discount γ (paper: 0.99).
+    pub gamma: f32,
+    /// GAE's λ (paper: 0.95).
+    pub gae_lambda: f32,
+    /// Environment steps per update, over all parallel environments
+    /// (paper: 2048); a multiple of `envs`.
+    pub steps_per_update: usize,
+    /// Passes over each rollout (paper: 10).
+    pub epochs: usize,
+    /// Environment steps per minibatch (paper: 64); each carries every
+    /// spider's transition, so an actor minibatch holds `minibatch · N` rows.
+    pub minibatch: usize,
+    /// Training budget in environment steps (paper: 1,000,000).
+    pub total_steps: u64,
+    /// Stop when the mean episode reward has not improved for this many
+    /// environment steps (paper: 100,000); `0` never stops early.
+    pub patience: u64,
+    /// Environments stepped in parallel (batched in one forward pass).
+    pub envs: usize,
+    /// Dedicated or shared actors.
+    pub actors: ActorSharing,
+    /// Individual or team credit.
+    pub credit: Credit,
+    /// Width of the actors' per-fly-slot encoder (one layer shared by all
+    /// fly slots, sum-pooled; see `SlotEncoder`); `0` feeds the raw
+    /// observation to the actor's perceptron.
+    pub fly_encoder: usize,
+    /// Hidden widths of each actor.
+    pub actor_hidden: Vec<usize>,
+    /// Hidden widths of the critic.
+    pub critic_hidden: Vec<usize>,
+    /// Hidden non-linearity of both networks (default ReLU, as the MAPPO
+    /// reference: Burn's CPU backends compute `tanh` with scalar `libm`
+    /// calls, which took half of an update's time in a profile).
+    pub activation: Activation,
+    /// Weight of the entropy bonus.
+    pub entropy_coef: f32,
+    /// Weight of the value loss.
+    pub value_coef: f32,
+    /// Global gradient-norm bound, applied to the actors' and the critic's
+    /// gradients separately (as the MAPPO reference does); `0` disables it.
+    pub max_grad_norm: f32,
+    /// Rewards are multiplied by this before learning (returns, values);
+    /// reported episode rewards are unscaled.
+    pub reward_scale: f32,
+    /// Normalise advantages over each rollout (zero mean, unit variance).
+    pub normalize_advantages: bool,
+    /// Observation switches (`[obs]`).
+    pub obs: ObsSwitches,
+    /// Reward scheme and weights (`[reward] scheme = "hungarian"`, the
+    /// paper's method; `"closest"`, `"baseline"`).
+    pub reward: RewardConfig,
+}
+
+impl Default for MappoConfig {
+    fn default() -> Self {
+        MappoConfig {
+            backend: Backend::Ndarray,
+            learning_rate: 3e-4,
+            clip: 0.2,
+            gamma: 0.99,
+            gae_lambda: 0.95,
+            steps_per_update: 2048,
+            epochs: 10,
+            minibatch: 64,
+            total_steps: 1_000_000,
+            patience: 100_000,
+            envs: 16,
+            actors: ActorSharing::Dedicated,
+            credit: Credit::Individual,
+            fly_encoder: 32,
+            actor_hidden: vec![64, 64],
+            critic_hidden: vec![64, 64],
+            activation: Activation::Relu,
+            entropy_coef: 0.01,
+            value_coef: 0.5,
+            max_grad_norm: 10.0,
+            reward_scale: 0.1,
+            normalize_advantages: true,
+            obs: ObsSwitches::default(),
+            reward: RewardConfig::default(),
+        }
+    }
+}
+
+/// A configuration that passed [`MappoConfig::check`]; read it through `Deref`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValidMappoConfig(MappoConfig);
+
+impl std::ops::Deref for ValidMappoConfig {
+    type Target = MappoConfig;
+
+    fn deref(&self) -> &MappoConfig {
+        &self.0
+    }
+}
+
+impl ValidMappoConfig {
+    /// The configuration itself.
+    pub fn get(&self) -> &MappoConfig {
+        &self.0
+    }
+
+    /// Parses and checks a TOML configuration.
+    pub fn from_toml(text: &str) -> Result<ValidMappoConfig, MappoParamsError> {
+        MappoConfig::from_toml(text)?.check()
+    }
+
+    /// The default configuration, checked.
+    pub fn paper() -> ValidMappoConfig {
+        MappoConfig::default()
+            .check()
+            .expect("the default configuration is valid")
+    }
+
+    /// Rollout steps per environment per update.
+    pub fn horizon(&self) -> usize {
+        self.steps_per_update / self.envs
+    }
+}
+
+impl MappoConfig {
+    /// Parses a TOML configuration without checking its values.
+    pub fn from_toml(text: &str) -> Result<MappoConfig, MappoParamsError> {
+        toml::from_str(text).map_err(|e| MappoParamsError::Toml(e.to_string()))
+    }
+
+    /// The configuration as TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a MAPPO configuration serialises")
+    }
+
+    /// Checks every value; the error names the first offending key.
+    pub fn check(self) -> Result<ValidMappoConfig, MappoParamsError> {
+        let c = &self;
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        let unit = |x: f32| x.is_finite() && (0.0..=1.0).contains(&x);
+        let non_negative = |x: f32| x.is_finite() && x >= 0.0;
+        require(
+            "learning_rate",
+            c.learning_rate,
+            positive(c.learning_rate),
+            "a finite number > 0",
+        )?;
+        require(
+            "clip",
+            c.clip,
+            positive(f64::from(c.clip)),
+            "a finite number > 0",
+        )?;
+        require("gamma", c.gamma, unit(c.gamma), "in [0, 1]")?;
+        require("gae_lambda", c.gae_lambda, unit(c.gae_lambda), "in [0, 1]")?;
+        require("envs", c.envs, c.envs >= 1, "at least 1")?;
+        require(
+            "steps_per_update",
+            c.steps_per_update,
+            c.steps_per_update >= c.envs && c.steps_per_update.is_multiple_of(c.envs),
+            "a positive multiple of `envs`",
+        )?;
+        require("epochs", c.epochs, c.epochs >= 1, "at least 1")?;
+        require(
+            "minibatch",
+            c.minibatch,
+            (1..=c.steps_per_update).contains(&c.minibatch),
+            "between 1 and `steps_per_update`",
+        )?;
+        require(
+            "total_steps",
+            c.total_steps,
+            c.total_steps >= 1,
+            "at least 1",
+        )?;
+        require(
+            "actor_hidden",
+            format!("{:?}", c.actor_hidden),
+            c.actor_hidden.iter().all(|&w| w >= 1),
+            "a list of widths ≥ 1",
+        )?;
+        require(
+            "critic_hidden",
+            format!("{:?}", c.critic_hidden),
+            c.critic_hidden.iter().all(|&w| w >= 1),
+            "a list of widths ≥ 1",
+        )?;
+        require(
+            "entropy_coef",
+            c.entropy_coef,
+            non_negative(c.entropy_coef),
+            "a finite number ≥ 0",
+        )?;
+        require(
+            "value_coef",
+            c.value_coef,
+            positive(f64::from(c.value_coef)),
+            "a finite number > 0",
+        )?;
+        require(
+            "max_grad_norm",
+            c.max_grad_norm,
+            non_negative(c.max_grad_norm),
+            "a finite number ≥ 0 (0: no clipping)",
+        )?;
+        require(
+            "reward_scale",
+            c.reward_scale,
+            positive(f64::from(c.reward_scale)),
+            "a finite number > 0",
+        )?;
+        require(
+            "obs.max_flies",
+            format!("{:?}", c.obs.max_flies),
+            c.obs.max_flies != Some(0),
+            "at least 1 (or unset)",
+        )?;
+        Ok(ValidMappoConfig(self))
+    }
+}
+
+fn require(
+    key: &'static str,
+    value: impl std::fmt::Display,
+    ok: bool,
+    expected: &'static str,
+) -> Result<(), MappoParamsError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(MappoParamsError::Invalid {
+            key,
+            value: value.to_string(),
+            expected,
+        })
+    }
+}

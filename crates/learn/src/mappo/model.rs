@@ -1,0 +1,387 @@
+//! The MAPPO networks, the trained model with its description, and model
+//! folders: `model.bpk` (Burn's burnpack weights) beside `model.toml` (the
+//! training configuration and the scenario shape), so a model can be loaded
+//! without knowing how it was trained and refuses scenarios it cannot serve.
+
+use std::path::{Path, PathBuf};
+
+use burn::module::Module;
+use burn::tensor::{Device, Tensor};
+use pursuit_env::{Observer, Rules, Scenario, SimRng};
+use serde::{Deserialize, Serialize};
+
+use super::hyperparams::{ActorSharing, Credit, MappoConfig};
+use crate::common::network::{BankShape, MlpBank, SlotEncoder, SlotLayout};
+use crate::error::LearnError;
+
+/// The weights file inside a model folder.
+pub const WEIGHTS_FILE: &str = "model.bpk";
+/// The description file inside a model folder.
+pub const SPEC_FILE: &str = "model.toml";
+/// Version of the model-folder layout written by this crate.
+pub const FORMAT: u32 = 1;
+
+/// The actors: one bank of `N` networks (or of one shared network), each
+/// an optional fly-slot encoder followed by a perceptron.
+#[derive(Module, Debug)]
+pub struct ActorNet {
+    /// The per-fly-slot encoder, if configured (`fly_encoder`).
+    pub slots: Option<SlotEncoder>,
+    /// Encoded observation → action logits.
+    pub mlp: MlpBank,
+}
+
+impl ActorNet {
+    /// `[G, R, agent_len] → [G, R, actions]`.
+    pub fn forward(&self, mut obs: Tensor<3>) -> Tensor<3> {
+        if let Some(slots) = &self.slots {
+            obs = slots.forward(obs);
+        }
+        self.mlp.forward(obs)
+    }
+}
+
+/// The actors and the centralised critic.
+#[derive(Module, Debug)]
+pub struct MappoNet {
+    /// Actor observation → action logits.
+    pub actor: ActorNet,
+    /// Global state → one value per spider (individual credit) or one.
+    pub critic: MlpBank,
+}
+
+/// The shapes of a [`MappoNet`], derived from a [`ModelSpec`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct NetShape {
+    /// The fly-slot layout of actor observations and the encoder's width,
+    /// when the actors encode slots.
+    pub slots: Option<(SlotLayout, usize)>,
+    /// The actor bank (its input is the encoded observation).
+    pub actor: BankShape,
+    /// The critic (a bank of one).
+    pub critic: BankShape,
+    /// Spiders `N`.
+    pub spiders: usize,
+}
+
+impl NetShape {
+    /// Actor groups reshape to `[N · B, actions]` in agent-major order.
+    pub fn actions(&self) -> usize {
+        self.actor.output
+    }
+
+    /// Critic outputs per state (`N` or `1`).
+    pub fn values(&self) -> usize {
+        self.critic.output
+    }
+}
+
+impl MappoNet {
+    /// Fresh networks initialised from `rng` (see [`MlpBank::init`]): the
+    /// policy head starts near uniform (gain 0.01), the value head at gain 1.
+    pub fn init(shape: &NetShape, rng: &mut SimRng, device: &Device) -> MappoNet {
+        let a = &shape.actor;
+        MappoNet {
+            actor: ActorNet {
+                slots: shape.slots.map(|(layout, hidden)| {
+                    SlotEncoder::init(a.groups, layout, hidden, a.activation, rng, device)
+                }),
+                mlp: MlpBank::init(&shape.actor, 0.01, rng, device),
+            },
+            critic: MlpBank::init(&shape.critic, 1.0, rng, device),
+        }
+    }
+
+    /// Networks of zeros, to load weights into.
+    pub fn zeros(shape: &NetShape, device: &Device) -> MappoNet {
+        let a = &shape.actor;
+        MappoNet {
+            actor: ActorNet {
+                slots: shape.slots.map(|(layout, hidden)| {
+                    SlotEncoder::zeros(a.groups, layout, hidden, a.activation, device)
+                }),
+                mlp: MlpBank::zeros(&shape.actor, device),
+            },
+            critic: MlpBank::zeros(&shape.critic, device),
+        }
+    }
+
+    /// Logits `[N · B, actions]` (agent-major: row `i · B + b`) from actor
+    /// observations laid out `[N, B, agent_len]`.
+    pub fn logits(&self, shape: &NetShape, obs: Tensor<3>) -> Tensor<2> {
+        let [_, rows, width] = obs.dims();
+        let groups = shape.actor.groups;
+        let obs = obs.reshape([groups, shape.spiders * rows / groups, width]);
+        self.actor
+            .forward(obs)
+            .reshape([shape.spiders * rows, shape.actions()])
+    }
+
+    /// Values `[B, values]` from global states `[B, global_len]`.
+    pub fn values(&self, shape: &NetShape, global: Tensor<2>) -> Tensor<2> {
+        let [rows, width] = global.dims();
+        self.critic
+            .forward(global.reshape([1, rows, width]))
+            .reshape([rows, shape.values()])
+    }
+}
+
+/// What a model folder's `model.toml` holds: enough to rebuild the networks
+/// and to decide which scenarios the model can serve.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSpec {
+    /// Layout version ([`FORMAT`]).
+    pub format: u32,
+    /// Spiders of the training scenario (a model serves only this count).
+    pub spiders: usize,
+    /// Flies of the training scenario.
+    pub flies: usize,
+    /// Fly slots of the observation: the model serves up to this many flies.
+    pub max_flies: usize,
+    /// Seed of the training run.
+    pub seed: u64,
+    /// The training rules; a served scenario needs the same grid and actions.
+    pub rules: Rules,
+    /// The training configuration (its `obs.max_flies` resolved).
+    pub config: MappoConfig,
+}
+
+impl ModelSpec {
+    /// The description of a model trained with `config` on `scenario`.
+    pub fn new(config: &MappoConfig, scenario: &Scenario, seed: u64) -> ModelSpec {
+        let max_flies = config.obs.max_flies.unwrap_or(scenario.flies());
+        let mut config = config.clone();
+        config.obs.max_flies = Some(max_flies);
+        ModelSpec {
+            format: FORMAT,
+            spiders: scenario.spiders(),
+            flies: scenario.flies(),
+            max_flies,
+            seed,
+            rules: *scenario.rules(),
+            config,
+        }
+    }
+
+    /// The training scenario.
+    pub fn scenario(&self) -> Result<Scenario, LearnError> {
+        Ok(Scenario::new(self.rules, self.spiders, self.flies)?)
+    }
+
+    /// An observer of `scenario` with the model's observation layout.
+    pub fn observer(&self, scenario: Scenario) -> Result<Observer, LearnError> {
+        Ok(Observer::new(scenario, self.config.obs.to_obs_config())?)
+    }
+
+    /// The network shapes.
+    pub fn shape(&self) -> Result<NetShape, LearnError> {
+        let observer = self.observer(self.scenario()?)?;
+        let c = &self.config;
+        let groups = match c.actors {
+            ActorSharing::Dedicated => self.spiders,
+            ActorSharing::Shared => 1,
+        };
+        let values = match c.credit {
+            Credit::Individual => self.spiders,
+            Credit::Team => 1,
+        };
+        let slots = (c.fly_encoder > 0).then(|| {
+            let n = self.spiders;
+            let layout = SlotLayout {
+                head: 2 + n + 2 * (n - 1),
+                slots: self.max_flies,
+                width: 4 + usize::from(c.obs.parity),
+                tail: if c.obs.blocked {
+                    self.rules.action_count()
+                } else {
+                    0
+                },
+            };
+            (layout, c.fly_encoder)
+        });
+        if let Some((layout, _)) = slots {
+            // The layout restates pursuit-env's documented encoding; a
+            // mismatch is a bug in one of the two crates, not a user error.
+            assert_eq!(
+                layout.len(),
+                observer.agent_len(),
+                "the fly-slot layout disagrees with Observer::write_agent"
+            );
+        }
+        Ok(NetShape {
+            slots,
+            actor: BankShape {
+                groups,
+                input: slots.map_or(observer.agent_len(), |(layout, hidden)| {
+                    SlotEncoder::output(layout, hidden)
+                }),
+                hidden: c.actor_hidden.clone(),
+                output: self.rules.action_count(),
+                activation: c.activation,
+            },
+            critic: BankShape {
+                groups: 1,
+                input: observer.global_len(),
+                hidden: c.critic_hidden.clone(),
+                output: values,
+                activation: c.activation,
+            },
+            spiders: self.spiders,
+        })
+    }
+
+    /// Whether the model can serve `scenario`: the same spider count, grid
+    /// and action set, and no more flies than its fly slots. Other rules
+    /// (collisions, capture, time limit) may differ: the actor's input means
+    /// the same under them.
+    pub fn check(&self, scenario: &Scenario) -> Result<(), LearnError> {
+        let (a, b) = (&self.rules, scenario.rules());
+        let why = if scenario.spiders() != self.spiders {
+            Some(format!(
+                "it has one actor input per spider for {} spiders, not {}",
+                self.spiders,
+                scenario.spiders()
+            ))
+        } else if scenario.flies() > self.max_flies {
+            Some(format!(
+                "{} flies exceed its {} fly slots (max_flies)",
+                scenario.flies(),
+                self.max_flies
+            ))
+        } else if (a.width, a.height) != (b.width, b.height) {
+            Some(format!(
+                "it learned a {}×{} grid, not {}×{}",
+                a.width, a.height, b.width, b.height
+            ))
+        } else if a.action_count() != b.action_count() {
+            Some(format!(
+                "it chooses among {} actions, these rules have {}",
+                a.action_count(),
+                b.action_count()
+            ))
+        } else {
+            None
+        };
+        match why {
+            None => Ok(()),
+            Some(why) => Err(LearnError::Incompatible {
+                trained: describe(self.spiders, self.flies, a),
+                requested: describe(scenario.spiders(), scenario.flies(), b),
+                why,
+            }),
+        }
+    }
+}
+
+fn describe(spiders: usize, flies: usize, rules: &Rules) -> String {
+    format!(
+        "{spiders} spiders × {flies} flies on {}×{}",
+        rules.width, rules.height
+    )
+}
+
+/// A trained MAPPO model: the networks on a plain (inference) device and
+/// their description.
+#[derive(Debug, Clone)]
+pub struct MappoModel {
+    /// The networks.
+    pub net: MappoNet,
+    /// Their description.
+    pub spec: ModelSpec,
+    /// Their shapes (derived from `spec`).
+    pub shape: NetShape,
+}
+
+impl MappoModel {
+    /// Saves `model.bpk` and `model.toml` into `dir`, creating it if needed.
+    pub fn save(&self, dir: impl AsRef<Path>) -> Result<(), LearnError> {
+        let dir = dir.as_ref();
+        std::fs::create_dir_all(dir).map_err(|source| io(dir, source))?;
+        let spec_path = dir.join(SPEC_FILE);
+        let text = toml::to_string(&self.spec).map_err(|e| LearnError::ModelToml {
+            path: spec_path.clone(),
+            message: e.to_string(),
+        })?;
+        std::fs::write(&spec_path, text).map_err(|source| io(&spec_path, source))?;
+        let weights = dir.join(WEIGHTS_FILE);
+        self.net
+            .clone()
+            .save_file(&weights)
+            .map_err(|e| LearnError::Weights {
+                path: weights,
+                message: e.to_string(),
+            })
+    }
+
+    /// Loads a model folder on the backend its configuration names.
+    pub fn load(dir: impl AsRef<Path>) -> Result<MappoModel, LearnError> {
+        let spec = read_spec(dir.as_ref())?;
+        let device = spec.config.backend.device();
+        load_with(dir.as_ref(), spec, &device)
+    }
+
+    /// Loads a model folder onto `device` (a plain device).
+    pub fn load_on(dir: impl AsRef<Path>, device: &Device) -> Result<MappoModel, LearnError> {
+        let spec = read_spec(dir.as_ref())?;
+        load_with(dir.as_ref(), spec, device)
+    }
+
+    /// The device the networks live on.
+    pub fn device(&self) -> Device {
+        self.net.critic.layers[0].weight.val().device()
+    }
+}
+
+fn read_spec(dir: &Path) -> Result<ModelSpec, LearnError> {
+    let path = dir.join(SPEC_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|source| missing_or_io(&path, source))?;
+    let spec: ModelSpec = toml::from_str(&text).map_err(|e| LearnError::ModelToml {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    if spec.format != FORMAT {
+        return Err(LearnError::ModelToml {
+            path,
+            message: format!(
+                "format {} is not {FORMAT}, the one this crate reads",
+                spec.format
+            ),
+        });
+    }
+    // A hand-edited description must still be a valid configuration.
+    spec.config.clone().check()?;
+    Ok(spec)
+}
+
+fn load_with(dir: &Path, spec: ModelSpec, device: &Device) -> Result<MappoModel, LearnError> {
+    let shape = spec.shape()?;
+    let weights = dir.join(WEIGHTS_FILE);
+    if !weights.is_file() {
+        return Err(LearnError::MissingModel { path: weights });
+    }
+    let net = MappoNet::zeros(&shape, device)
+        .try_load_file(&weights)
+        .map_err(|e| LearnError::Weights {
+            path: weights,
+            message: e.to_string(),
+        })?;
+    Ok(MappoModel { net, spec, shape })
+}
+
+fn io(path: &Path, source: std::io::Error) -> LearnError {
+    LearnError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+fn missing_or_io(path: &Path, source: std::io::Error) -> LearnError {
+    if source.kind() == std::io::ErrorKind::NotFound {
+        LearnError::MissingModel {
+            path: PathBuf::from(path),
+        }
+    } else {
+        io(path, source)
+    }
+}

@@ -1,0 +1,118 @@
+//! A trained MAPPO model as a [`Policy`]: every spider's actor acts on its
+//! own observation (SPEC section 5) in one batched forward pass.
+
+use burn::tensor::Device;
+use pursuit_env::{Action, AllocationRule, Allocator, Observer, Policy, Scenario, SimRng, State};
+use serde::{Deserialize, Serialize};
+
+use super::algorithm::{forward_logits, log_softmax_into, sample};
+use super::model::{MappoModel, MappoNet, NetShape};
+use crate::error::LearnError;
+
+/// How a policy turns action probabilities into an action.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Sampling {
+    /// The most probable action (ties: lowest index); ignores the generator.
+    #[default]
+    Greedy,
+    /// An action drawn from the actor's distribution with the `SimRng` that
+    /// [`Policy::act`] is given.
+    Stochastic,
+}
+
+/// See the module documentation. Built by [`MappoModel::policy`].
+#[derive(Debug, Clone)]
+pub struct MappoPolicy {
+    net: MappoNet,
+    shape: NetShape,
+    device: Device,
+    observer: Observer,
+    rule: AllocationRule,
+    allocator: Allocator,
+    allocation: Vec<Option<usize>>,
+    obs: Vec<f32>,
+    logp: Vec<f32>,
+    sampling: Sampling,
+}
+
+impl MappoModel {
+    /// A policy for `scenario`, or why the model cannot serve it (see
+    /// [`ModelSpec::check`](super::model::ModelSpec::check)).
+    pub fn policy(
+        &self,
+        scenario: &Scenario,
+        sampling: Sampling,
+    ) -> Result<MappoPolicy, LearnError> {
+        self.spec.check(scenario)?;
+        let observer = self.spec.observer(*scenario)?;
+        let n = scenario.spiders();
+        Ok(MappoPolicy {
+            net: self.net.clone(),
+            shape: self.shape.clone(),
+            device: self.device(),
+            obs: vec![0.0; n * observer.agent_len()],
+            observer,
+            // The observation shows the allocation the model was trained with.
+            rule: self.spec.config.reward.scheme.allocation(),
+            allocator: Allocator::new(),
+            allocation: vec![None; n],
+            logp: vec![0.0; self.shape.actions()],
+            sampling,
+        })
+    }
+}
+
+impl MappoPolicy {
+    /// The sampling rule.
+    pub fn sampling(&self) -> Sampling {
+        self.sampling
+    }
+}
+
+impl Policy for MappoPolicy {
+    fn act(
+        &mut self,
+        _scenario: &Scenario,
+        state: &State,
+        rng: &mut SimRng,
+        actions: &mut [Action],
+    ) {
+        let n = self.shape.spiders;
+        let len = self.observer.agent_len();
+        self.allocator
+            .allocate(state, self.rule, &mut self.allocation);
+        for i in 0..n {
+            self.observer.write_agent(
+                state,
+                &self.allocation,
+                i,
+                &mut self.obs[i * len..(i + 1) * len],
+            );
+        }
+        let logits = forward_logits(&self.net, &self.shape, &self.obs, [n, 1, len], &self.device);
+        let a = self.shape.actions();
+        for (i, action) in actions.iter_mut().enumerate() {
+            let row = &logits[i * a..(i + 1) * a];
+            let index = match self.sampling {
+                Sampling::Greedy => argmax(row),
+                Sampling::Stochastic => {
+                    log_softmax_into(row, &mut self.logp);
+                    sample(&self.logp, rng)
+                }
+            };
+            *action = Action::ALL[index];
+        }
+    }
+}
+
+/// The index of the largest value; ties go to the lowest index.
+fn argmax(values: &[f32]) -> usize {
+    let mut best = 0;
+    for (i, &v) in values.iter().enumerate() {
+        if v > values[best] {
+            best = i;
+        }
+    }
+    best
+}

@@ -1,0 +1,130 @@
+//! Short training runs: learning beats chance, seeds fix everything, and
+//! early stopping stops.
+
+use pursuit_env::{Policy, Scenario, Status};
+use pursuit_heuristics::Heuristic;
+use pursuit_learn::mappo::{self, ActorSharing, Credit, MappoConfig, Sampling};
+
+use super::{scenario, small_config};
+
+/// Mean episode length of `policy` over `episodes` resets (seeds `0..`).
+fn mean_length(scenario: &Scenario, policy: &mut dyn Policy, episodes: u64) -> f64 {
+    let mut total = 0u64;
+    for seed in 0..episodes {
+        let mut env = pursuit_env::Env::new(*scenario, 1000 + seed);
+        let mut rng = rng(seed);
+        let mut actions = vec![pursuit_env::Action::Up; scenario.spiders()];
+        policy.reset(scenario);
+        loop {
+            policy.act(scenario, env.state(), &mut rng, &mut actions);
+            if env.step(&actions).unwrap().status != Status::Running {
+                break;
+            }
+        }
+        total += u64::from(env.state().t);
+    }
+    total as f64 / episodes as f64
+}
+
+#[test]
+fn a_short_run_beats_the_random_policy_on_one_spider_and_one_fly() {
+    let scenario = scenario(3, 1, 1);
+    let (model, curve) = mappo::train(&small_config(8192), scenario, 1, &mut |_| {}).unwrap();
+    assert_eq!(curve.len(), 32);
+    let mut learned = model.policy(&scenario, Sampling::Greedy).unwrap();
+    let learned = mean_length(&scenario, &mut learned, 200);
+    let random = mean_length(&scenario, Heuristic::Random.policy().as_mut(), 200);
+    // Random walks take about 15 steps here; the parity bit lets the
+    // learner catch the fly in about 2.
+    assert!(
+        learned < random / 3.0,
+        "learned {learned:.2} vs random {random:.2}"
+    );
+}
+
+#[test]
+fn the_same_seed_gives_the_same_curve_and_model() {
+    let scenario = scenario(5, 2, 2);
+    let config = small_config(768);
+    let run = |seed| mappo::train(&config, scenario, seed, &mut |_| {}).unwrap();
+    let ((a, curve_a), (b, curve_b), (_, curve_c)) = (run(3), run(3), run(4));
+    let strip = |curve: &[pursuit_learn::CurvePoint]| -> Vec<_> {
+        curve.iter().map(|p| p.without_timing()).collect()
+    };
+    assert_eq!(strip(&curve_a), strip(&curve_b));
+    assert_ne!(strip(&curve_a), strip(&curve_c));
+    let mut pa = a.policy(&scenario, Sampling::Stochastic).unwrap();
+    let mut pb = b.policy(&scenario, Sampling::Stochastic).unwrap();
+    let (mut world, mut ra, mut rb) = (rng(0), rng(1), rng(1));
+    let (mut x, mut y) = ([pursuit_env::Action::Up; 2], [pursuit_env::Action::Up; 2]);
+    for _ in 0..50 {
+        let state = pursuit_env::State::random(&scenario, &mut world);
+        pa.act(&scenario, &state, &mut ra, &mut x);
+        pb.act(&scenario, &state, &mut rb, &mut y);
+        assert_eq!(x, y);
+    }
+}
+
+fn rng(seed: u64) -> pursuit_env::SimRng {
+    rand::SeedableRng::seed_from_u64(seed)
+}
+
+#[test]
+fn the_progress_callback_sees_every_point() {
+    let mut seen = Vec::new();
+    let (_, curve) = mappo::train(&small_config(512), scenario(4, 1, 2), 0, &mut |p| {
+        seen.push(*p)
+    })
+    .unwrap();
+    assert_eq!(seen, curve);
+    assert_eq!(
+        curve.iter().map(|p| p.steps).collect::<Vec<_>>(),
+        [256, 512]
+    );
+    assert!(curve.iter().all(|p| p.timing.steps_per_second > 0.0));
+}
+
+#[test]
+fn a_shared_actor_with_team_credit_trains_and_acts() {
+    let config = MappoConfig {
+        actors: ActorSharing::Shared,
+        credit: Credit::Team,
+        ..small_config(512).get().clone()
+    }
+    .check()
+    .unwrap();
+    let scenario = scenario(5, 3, 2);
+    let (model, curve) = mappo::train(&config, scenario, 2, &mut |_| {}).unwrap();
+    assert_eq!(model.shape.actor.groups, 1);
+    assert_eq!(model.shape.values(), 1);
+    assert!(
+        curve
+            .iter()
+            .all(|p| p.policy_loss.is_finite() && p.value_loss.is_finite())
+    );
+    let mut policy = model.policy(&scenario, Sampling::Greedy).unwrap();
+    assert!(mean_length(&scenario, &mut policy, 3) > 0.0);
+}
+
+#[test]
+fn early_stopping_ends_a_run_whose_reward_stopped_improving() {
+    // One spider, one fly on 3×3 is learned within a few updates, after
+    // which the 100-episode mean reward plateaus.
+    let config = MappoConfig {
+        patience: 1024,
+        ..small_config(200_000).get().clone()
+    }
+    .check()
+    .unwrap();
+    let (_, curve) = mappo::train(&config, scenario(3, 1, 1), 5, &mut |_| {}).unwrap();
+    let last = curve.last().unwrap().steps;
+    assert!(last < 200_000, "ran to the budget");
+    // It stopped exactly `patience` steps after the best point.
+    let best = curve
+        .iter()
+        .filter_map(|p| p.mean_reward.map(|r| (r, p.steps)))
+        .fold((f32::NEG_INFINITY, 0), |best, (r, s)| {
+            if r > best.0 { (r, s) } else { best }
+        });
+    assert_eq!(last - best.1, 1024);
+}
