@@ -88,6 +88,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         None => train(&config, scenario, seed, out.as_deref())?,
     };
+    if eval == 0 {
+        return Ok(());
+    }
     let mut mappo_policy = model.policy(&scenario, sampling)?;
     for (name, policy) in [
         ("mappo", &mut mappo_policy as &mut dyn Policy),

@@ -24,11 +24,11 @@
 //! weights are drawn on the host, not by Burn's process-wide generator),
 //! so a training run is reproducible bit for bit. Nothing here prints.
 //!
-//! Speed notes: the `flex` backend trains about 1.5 times faster than
-//! `ndarray` here; and glibc's allocator returns freed tensor memory to the
-//! kernel and faults it back in, which costs a fifth of the time unless the
-//! process starts with `MALLOC_TRIM_THRESHOLD_=268435456` (or a binary
-//! installs another global allocator).
+//! Speed notes: the `flex` backend trains about 1.6 times faster than
+//! `ndarray` here (see the `backends` example); and training starts by
+//! raising glibc's heap-trim threshold (`keep_freed_memory` in
+//! [`mappo::algorithm`]), without which a quarter of a run went to page
+//! faults on memory the allocator had returned to the kernel.
 //!
 //! ```no_run
 //! use pursuit_env::Scenario;

@@ -129,9 +129,12 @@ fn a_model_refuses_scenarios_it_cannot_serve() {
 }
 
 #[test]
-fn policies_can_move_between_threads() {
+fn policies_can_move_between_threads_and_models_be_shared() {
     fn send<T: Send>() {}
+    fn sync<T: Sync>() {}
     send::<MappoPolicy>();
     send::<MappoModel>();
+    // The experiment runner's `Method` is `Send + Sync` and holds a model.
+    sync::<MappoModel>();
     let _ = MappoConfig::default();
 }
