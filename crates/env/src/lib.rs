@@ -47,3 +47,13 @@ pub use transition::{FlyOutcomes, landing_capture, spider_phase};
 /// The random generator used everywhere in the workspace: seeded, portable
 /// and fast.
 pub type SimRng = rand_chacha::ChaCha8Rng;
+
+/// SplitMix64's finaliser, a bijective mix of 64 bits: the one way the
+/// workspace derives seeds from seeds (episodes from an evaluation seed,
+/// streams from a training seed), so nearby seeds give unrelated generators.
+pub fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}

@@ -151,6 +151,24 @@ pub struct RulesFile {
     pub reset_margin: Option<u16>,
 }
 
+impl From<Rules> for RulesFile {
+    /// Every field set, no preset: the file that writes `rules` out in full.
+    fn from(rules: Rules) -> RulesFile {
+        RulesFile {
+            preset: None,
+            width: Some(rules.width),
+            height: Some(rules.height),
+            max_steps: Some(rules.max_steps),
+            stay: Some(rules.stay),
+            spider_collisions: Some(rules.spider_collisions),
+            capture_on_spider_move: Some(rules.capture_on_spider_move),
+            capture_on_fly_landing: Some(rules.capture_on_fly_landing),
+            fly_moves: Some(rules.fly_moves),
+            reset_margin: Some(rules.reset_margin),
+        }
+    }
+}
+
 impl RulesFile {
     /// The preset with every given field overridden (not yet validated).
     pub fn resolve(&self) -> Rules {

@@ -126,19 +126,9 @@ impl ExperimentConfig {
     /// The configuration as TOML, with every default filled in and the rules
     /// written out in full: what a run folder saves.
     pub fn to_toml(&self) -> String {
-        let mut resolved = self.clone();
-        let rules = self.rules.resolve();
-        resolved.rules = RulesFile {
-            preset: None,
-            width: Some(rules.width),
-            height: Some(rules.height),
-            max_steps: Some(rules.max_steps),
-            stay: Some(rules.stay),
-            spider_collisions: Some(rules.spider_collisions),
-            capture_on_spider_move: Some(rules.capture_on_spider_move),
-            capture_on_fly_landing: Some(rules.capture_on_fly_landing),
-            fly_moves: Some(rules.fly_moves),
-            reset_margin: Some(rules.reset_margin),
+        let resolved = ExperimentConfig {
+            rules: RulesFile::from(self.rules.resolve()),
+            ..self.clone()
         };
         toml::to_string(&resolved).expect("configurations always serialise")
     }

@@ -10,8 +10,10 @@
 
 use std::time::Instant;
 
-use pursuit_env::{Action, Allocator, Policy, Scenario, SimRng, State, StepReport, step};
-use pursuit_reward::{RewardConfig, RewardTracker};
+use pursuit_env::{
+    Action, Allocator, Policy, Scenario, SimRng, State, StepReport, splitmix64, step,
+};
+use pursuit_reward::{RewardConfig, RewardTracker, Scheme};
 use rand::SeedableRng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -37,13 +39,6 @@ pub struct EpisodeResult {
 /// are mixed by SplitMix64 so that nearby seeds give unrelated episodes.
 pub fn episode_seed(seed: u64, episode: u64) -> u64 {
     splitmix64(splitmix64(seed) ^ episode)
-}
-
-fn splitmix64(x: u64) -> u64 {
-    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
 }
 
 /// The environment's and the policy's generators for one episode seed.
@@ -78,7 +73,10 @@ pub fn run_episode(
         let started = Instant::now();
         policy.act(scenario, &state, &mut policy_rng, &mut actions);
         planning_seconds += started.elapsed().as_secs_f64();
-        allocator.allocate(&state, reward.scheme.allocation(), &mut allocation);
+        // Only the shaped schemes read the allocation.
+        if reward.scheme != Scheme::Baseline {
+            allocator.allocate(&state, reward.scheme.allocation(), &mut allocation);
+        }
         let status = step(scenario, &mut state, &actions, &mut world, &mut report)
             .expect("a policy chose an action the rules do not allow");
         tracker.reward(reward, scenario, &report, &state, &allocation, &mut rewards);

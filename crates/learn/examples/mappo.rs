@@ -198,11 +198,6 @@ fn run_episode(scenario: &Scenario, policy: &mut dyn Policy, seed: u64) -> (u32,
 /// The experiment runner's episode seeds (SplitMix64 of the evaluation seed
 /// and the episode index).
 fn episode_seed(seed: u64, episode: u64) -> u64 {
-    fn mix(mut z: u64) -> u64 {
-        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
+    use pursuit_env::splitmix64 as mix;
     mix(mix(seed) ^ episode)
 }

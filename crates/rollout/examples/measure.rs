@@ -11,17 +11,10 @@
 
 use std::time::Instant;
 
-use pursuit_env::{Action, Policy, Preset, Scenario, SimRng, State, StepReport, step};
+use pursuit_env::{Action, Policy, Preset, Scenario, SimRng, State, StepReport, splitmix64, step};
 use pursuit_heuristics::ClosestPolicy;
 use pursuit_rollout::{Rollout, RolloutConfig};
 use rand::SeedableRng;
-
-fn splitmix64(x: u64) -> u64 {
-    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
 
 /// One episode: its length and the seconds spent deciding.
 fn episode(scenario: &Scenario, policy: &mut dyn Policy, seed: u64) -> (u32, f64) {

@@ -19,13 +19,9 @@ pub enum Stream {
     Shuffle = 4,
 }
 
-/// SplitMix64's finaliser: a bijective mix of 64 bits.
-pub fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+/// SplitMix64's finaliser: a bijective mix of 64 bits (the workspace's one
+/// seed mix, from `pursuit-env`).
+pub use pursuit_env::splitmix64 as mix;
 
 /// The seed of `stream`'s generator number `index` in the run seeded `seed`.
 pub fn derive(seed: u64, stream: Stream, index: u64) -> u64 {
