@@ -26,6 +26,14 @@ pub fn kebab<T: serde::de::DeserializeOwned>(s: &str) -> Result<T, String> {
     serde_json::from_value(serde_json::Value::String(s.to_owned())).map_err(|e| e.to_string())
 }
 
+/// A reward scheme by name (hungarian, closest, baseline).
+pub fn scheme(s: &str) -> Result<pursuit_reward::Scheme, String> {
+    pursuit_reward::Scheme::ALL
+        .into_iter()
+        .find(|scheme| scheme.name() == s)
+        .ok_or_else(|| format!("unknown reward {s:?}: expected hungarian, closest or baseline"))
+}
+
 /// A list of counts: `3`, `1,2,4`, `1-10` or a mix such as `1-3,8`.
 pub fn counts(spec: &str) -> Result<Vec<usize>> {
     let mut out = Vec::new();

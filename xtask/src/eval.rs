@@ -2,11 +2,16 @@
 
 use std::io::Write;
 
-use anyhow::{Context, Result};
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pursuit_env::Scenario;
-use pursuit_experiments::{CellResult, MethodParams, Summary, builtin, evaluate};
+use pursuit_experiments::{
+    CellResult, MappoMethod, Method, MethodParams, Summary, builtin, evaluate,
+};
+use pursuit_learn::mappo::Sampling;
 use pursuit_reward::{RewardConfig, Scheme};
 use pursuit_rollout::{BasePolicy, Horizon, RolloutConfig, Search};
 
@@ -16,7 +21,8 @@ use crate::cli;
 #[derive(Args)]
 pub struct EvalArgs {
     /// Methods, comma-separated: random, closest, hungarian-greedy, rollout,
-    /// rollout-joint, optimal (small scenarios only: solved exactly first).
+    /// rollout-joint, optimal (small scenarios only: solved exactly first),
+    /// mappo (needs --model).
     #[arg(long, default_value = "closest")]
     method: String,
     /// A rule preset (paper, contact, ma-gym) or a rules TOML file.
@@ -35,11 +41,21 @@ pub struct EvalArgs {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// The reward scheme that scores episodes (mean_reward).
-    #[arg(long, default_value = "hungarian", value_parser = parse_scheme)]
+    #[arg(long, default_value = "hungarian", value_parser = cli::scheme)]
     reward: Scheme,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
+    /// Model folders for learned methods (mappo): a folder holding
+    /// `model.toml`, or one above such folders (a training or run folder);
+    /// repeat the flag or separate with commas. Each cell is served by the
+    /// model trained on exactly its shape, else by the first that can serve it.
+    #[arg(long, value_delimiter = ',')]
+    model: Vec<PathBuf>,
+    /// Learned methods sample actions from their policy instead of taking
+    /// the most probable one.
+    #[arg(long)]
+    stochastic: bool,
     /// Print one JSON object per evaluated cell, one per line.
     #[arg(long)]
     json: bool,
@@ -80,11 +96,23 @@ impl RolloutArgs {
     }
 }
 
-fn parse_scheme(s: &str) -> Result<Scheme, String> {
-    Scheme::ALL
-        .into_iter()
-        .find(|scheme| scheme.name() == s)
-        .ok_or_else(|| format!("unknown reward {s:?}: expected hungarian, closest or baseline"))
+/// A method by name: a learned one from `--model`, else a built-in.
+fn method(name: &str, params: &MethodParams, args: &EvalArgs) -> Result<Box<dyn Method>> {
+    if name == "mappo" {
+        if args.model.is_empty() {
+            bail!(
+                "--method mappo needs --model PATH: a model folder written by `cargo xtask train` \
+                 (its model/ subfolder) or any folder above one"
+            );
+        }
+        let sampling = if args.stochastic {
+            Sampling::Stochastic
+        } else {
+            Sampling::Greedy
+        };
+        return Ok(Box::new(MappoMethod::load(name, &args.model, sampling)?));
+    }
+    Ok(builtin(name, params)?)
 }
 
 /// Runs the command.
@@ -99,8 +127,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let methods = args
         .method
         .split(',')
-        .map(|name| builtin(name.trim(), &params))
-        .collect::<Result<Vec<_>, _>>()?;
+        .map(|name| method(name.trim(), &params, args))
+        .collect::<Result<Vec<_>>>()?;
     let mut scenarios = Vec::new();
     for &n in &spiders {
         for &m in &flies {

@@ -2,10 +2,12 @@
 //! prints, parses command lines or uses `anyhow`; the library crates return
 //! typed errors and data.
 
+mod ablation;
 mod cli;
 mod eval;
 mod exact;
 mod experiments;
+mod train;
 
 use clap::{Parser, Subcommand};
 
@@ -24,6 +26,11 @@ enum Command {
     /// Evaluate every method on a grid of cells and write a run folder
     /// (results, report, figures).
     Experiments(experiments::ExperimentsArgs),
+    /// Train a learner (MAPPO) on one cell and write its model and learning curve.
+    Train(train::TrainArgs),
+    /// Train MAPPO with each reward scheme on 4 spiders × 10 flies and write
+    /// Table I and Fig. 3.
+    Ablation(ablation::AblationArgs),
     /// Solve a small scenario exactly (value iteration) and evaluate
     /// heuristics exactly.
     Exact(exact::ExactArgs),
@@ -34,5 +41,7 @@ fn main() -> anyhow::Result<()> {
         Command::Eval(args) => eval::run(&args),
         Command::Experiments(args) => experiments::run_command(&args),
         Command::Exact(args) => exact::run(&args),
+        Command::Train(args) => train::run(&args),
+        Command::Ablation(args) => ablation::run(&args),
     }
 }

@@ -9,21 +9,33 @@
 //! episode by episode and results never depend on the thread count. The crate
 //! prints nothing and parses no command line; `xtask` does both.
 
+mod ablation;
 mod config;
 mod eval;
 mod figures;
+mod learned;
 mod method;
 mod output;
 mod report;
 mod runner;
 mod stats;
+mod training;
 
+pub use ablation::{
+    Ablation, AblationConfig, AblationError, AblationProgress, AblationResults, run_ablation,
+    variant_name, write_ablation,
+};
 pub use config::{ConfigError, Experiment, ExperimentConfig, OptimumConfig};
 pub use eval::{
     CellResult, EpisodeResult, Summary, episode_rngs, episode_seed, evaluate, run_episode,
 };
+pub use learned::{MappoMethod, model_folders};
 pub use method::{BUILTIN, Method, MethodError, MethodParams, builtin};
 pub use output::{OutputError, RunFiles, write_run};
 pub use report::{Gap, PairedDiff, ResultsFile, csv, gaps, markdown, paired_lengths};
 pub use runner::{CellOutcome, Optimum, Progress, RunResults, Silent, rules_label, run};
 pub use stats::{Estimate, Z95};
+pub use training::{
+    CURVE_FILE, LearnerConfig, MODEL_DIR, TRAIN_FILE, TrainError, TrainSpec, Trained, TrainedModel,
+    read_curve, train_cell, write_curve,
+};

@@ -80,7 +80,11 @@ impl RunResults {
 /// The name the results give the experiment's rules: the preset's when the
 /// configuration only names one, else `custom`.
 pub fn rules_label(experiment: &Experiment) -> String {
-    let file = &experiment.config.rules;
+    label_of(&experiment.config.rules)
+}
+
+/// The label of a rules file: see [`rules_label`].
+pub(crate) fn label_of(file: &pursuit_env::RulesFile) -> String {
     let overridden = pursuit_env::RulesFile {
         preset: file.preset,
         ..Default::default()

@@ -1,0 +1,313 @@
+//! Training a learner on one cell into a folder: the model, its learning
+//! curve and a description of the training, so that a later run can tell a
+//! finished training from one it still has to do.
+//!
+//! A training folder holds
+//! - `train.toml`: what was trained (learner and its configuration, cell,
+//!   rules, seed); two trainings with equal descriptions give equal models;
+//! - `model/`: the model folder (`model.bpk`, `model.toml`) that
+//!   [`MappoMethod`](crate::MappoMethod) and `cargo xtask eval --model` load;
+//! - `curve.csv`: one row per update (environment steps, mean episode
+//!   reward and length, capture rate, losses, entropy, timing);
+//! - `timing.json`: the wall time and where it went.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use pursuit_env::{RulesFile, Scenario};
+use pursuit_learn::mappo::{self, MappoConfig, MappoModel, ValidMappoConfig};
+use pursuit_learn::{CurvePoint, LearnError, Timing};
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// What to train on a cell.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LearnerConfig {
+    /// MAPPO with this configuration.
+    Mappo(ValidMappoConfig),
+}
+
+impl LearnerConfig {
+    /// The learner's name on the command line and in tables.
+    pub fn algorithm(&self) -> &'static str {
+        match self {
+            LearnerConfig::Mappo(_) => "mappo",
+        }
+    }
+}
+
+/// A trained model of any learner.
+#[derive(Clone, Debug)]
+pub enum TrainedModel {
+    /// A MAPPO model.
+    Mappo(MappoModel),
+}
+
+/// One training: a learner on a cell with a seed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrainSpec {
+    /// The learner and its configuration.
+    pub learner: LearnerConfig,
+    /// The cell and its rules.
+    pub scenario: Scenario,
+    /// The training seed (disjoint from evaluation seeds by construction:
+    /// training episodes draw from generators tagged differently).
+    pub seed: u64,
+}
+
+/// What `train.toml` holds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TrainFile {
+    algorithm: String,
+    spiders: usize,
+    flies: usize,
+    seed: u64,
+    rules: RulesFile,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mappo: Option<MappoConfig>,
+}
+
+impl TrainSpec {
+    /// The description written to `train.toml`.
+    pub fn to_toml(&self) -> String {
+        let LearnerConfig::Mappo(config) = &self.learner;
+        let file = TrainFile {
+            algorithm: self.learner.algorithm().into(),
+            spiders: self.scenario.spiders(),
+            flies: self.scenario.flies(),
+            seed: self.seed,
+            rules: RulesFile::from(*self.scenario.rules()),
+            mappo: Some(config.get().clone()),
+        };
+        toml::to_string(&file).expect("training descriptions serialise")
+    }
+}
+
+/// A finished training.
+#[derive(Clone, Debug)]
+pub struct Trained {
+    /// The model.
+    pub model: TrainedModel,
+    /// Its learning curve, one point per update.
+    pub curve: Vec<CurvePoint>,
+    /// Wall time of the training in seconds (of the original run when reused).
+    pub wall_seconds: f64,
+    /// Whether the folder already held this training, which was loaded
+    /// instead of trained again.
+    pub reused: bool,
+}
+
+/// Why a training folder could not be written or read back.
+#[derive(Debug, Error)]
+pub enum TrainError {
+    /// The learner failed (configuration, environment, model files).
+    #[error(transparent)]
+    Learn(#[from] LearnError),
+    /// A file could not be written or read.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The learning curve could not be written or read.
+    #[error("{}: {source}", path.display())]
+    Csv {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: csv::Error,
+    },
+    /// `timing.json` could not be read.
+    #[error("{}: {why}", path.display())]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        why: String,
+    },
+}
+
+/// The files of a training folder.
+pub const TRAIN_FILE: &str = "train.toml";
+/// The model folder inside a training folder.
+pub const MODEL_DIR: &str = "model";
+/// The learning curve inside a training folder.
+pub const CURVE_FILE: &str = "curve.csv";
+const TIMING_FILE: &str = "timing.json";
+
+/// Trains `spec` into `dir`, or loads it from there if `dir` already holds
+/// exactly this training (same description, model and curve present): an
+/// interrupted series of trainings resumes where it stopped. A folder that
+/// holds a different training is overwritten.
+///
+/// `progress` sees every curve point of a new training; nothing here prints.
+pub fn train_cell(
+    dir: &Path,
+    spec: &TrainSpec,
+    progress: &mut dyn FnMut(&CurvePoint),
+) -> Result<Trained, TrainError> {
+    let description = spec.to_toml();
+    if let Some(trained) = reuse(dir, spec, &description)? {
+        return Ok(trained);
+    }
+    fs::create_dir_all(dir).map_err(|source| io(dir, source))?;
+    // The description goes last: a folder without it is never reused.
+    let train_path = dir.join(TRAIN_FILE);
+    if train_path.exists() {
+        fs::remove_file(&train_path).map_err(|source| io(&train_path, source))?;
+    }
+    let start = Instant::now();
+    let LearnerConfig::Mappo(config) = &spec.learner;
+    let (model, curve) = mappo::train(config, spec.scenario, spec.seed, progress)?;
+    let wall_seconds = start.elapsed().as_secs_f64();
+    model.save(dir.join(MODEL_DIR))?;
+    write_curve(&dir.join(CURVE_FILE), &curve)?;
+    let timing = TimingFile {
+        wall_seconds,
+        timing: curve.last().map(|p| p.timing).unwrap_or_default(),
+    };
+    let timing_path = dir.join(TIMING_FILE);
+    fs::write(
+        &timing_path,
+        serde_json::to_string_pretty(&timing).expect("timings serialise"),
+    )
+    .map_err(|source| io(&timing_path, source))?;
+    fs::write(&train_path, description).map_err(|source| io(&train_path, source))?;
+    Ok(Trained {
+        model: TrainedModel::Mappo(model),
+        curve,
+        wall_seconds,
+        reused: false,
+    })
+}
+
+#[derive(Serialize, Deserialize)]
+struct TimingFile {
+    wall_seconds: f64,
+    timing: Timing,
+}
+
+/// The training in `dir`, if it is complete and described exactly as `description`.
+fn reuse(dir: &Path, spec: &TrainSpec, description: &str) -> Result<Option<Trained>, TrainError> {
+    let train_path = dir.join(TRAIN_FILE);
+    match fs::read_to_string(&train_path) {
+        Ok(existing) if existing == description => {}
+        _ => return Ok(None),
+    }
+    let timing_path = dir.join(TIMING_FILE);
+    let timing: TimingFile = fs::read_to_string(&timing_path)
+        .map_err(|source| io(&timing_path, source))
+        .and_then(|text| {
+            serde_json::from_str(&text).map_err(|e| TrainError::Json {
+                path: timing_path.clone(),
+                why: e.to_string(),
+            })
+        })?;
+    let curve = read_curve(&dir.join(CURVE_FILE))?;
+    let LearnerConfig::Mappo(_) = &spec.learner;
+    let model = MappoModel::load(dir.join(MODEL_DIR))?;
+    Ok(Some(Trained {
+        model: TrainedModel::Mappo(model),
+        curve,
+        wall_seconds: timing.wall_seconds,
+        reused: true,
+    }))
+}
+
+/// One row of `curve.csv`: a [`CurvePoint`] flattened.
+#[derive(Serialize, Deserialize)]
+struct CurveRow {
+    steps: u64,
+    updates: u64,
+    episodes: u64,
+    mean_reward: Option<f32>,
+    mean_length: Option<f32>,
+    capture_rate: Option<f32>,
+    policy_loss: f32,
+    value_loss: f32,
+    entropy: f32,
+    rollout_secs: f64,
+    inference_secs: f64,
+    update_secs: f64,
+    steps_per_second: f64,
+}
+
+impl From<&CurvePoint> for CurveRow {
+    fn from(p: &CurvePoint) -> CurveRow {
+        CurveRow {
+            steps: p.steps,
+            updates: p.updates,
+            episodes: p.episodes,
+            mean_reward: p.mean_reward,
+            mean_length: p.mean_length,
+            capture_rate: p.capture_rate,
+            policy_loss: p.policy_loss,
+            value_loss: p.value_loss,
+            entropy: p.entropy,
+            rollout_secs: p.timing.rollout_secs,
+            inference_secs: p.timing.inference_secs,
+            update_secs: p.timing.update_secs,
+            steps_per_second: p.timing.steps_per_second,
+        }
+    }
+}
+
+impl From<CurveRow> for CurvePoint {
+    fn from(r: CurveRow) -> CurvePoint {
+        CurvePoint {
+            steps: r.steps,
+            updates: r.updates,
+            episodes: r.episodes,
+            mean_reward: r.mean_reward,
+            mean_length: r.mean_length,
+            capture_rate: r.capture_rate,
+            policy_loss: r.policy_loss,
+            value_loss: r.value_loss,
+            entropy: r.entropy,
+            timing: Timing {
+                rollout_secs: r.rollout_secs,
+                inference_secs: r.inference_secs,
+                update_secs: r.update_secs,
+                steps_per_second: r.steps_per_second,
+            },
+        }
+    }
+}
+
+/// Writes a learning curve as CSV, one row per point (empty cells where a
+/// mean is not yet defined).
+pub fn write_curve(path: &Path, curve: &[CurvePoint]) -> Result<(), TrainError> {
+    let csv_error = |source| TrainError::Csv {
+        path: path.to_owned(),
+        source,
+    };
+    let mut writer = csv::Writer::from_path(path).map_err(csv_error)?;
+    for point in curve {
+        writer.serialize(CurveRow::from(point)).map_err(csv_error)?;
+    }
+    writer.flush().map_err(|source| io(path, source))
+}
+
+/// Reads a learning curve written by [`write_curve`].
+pub fn read_curve(path: &Path) -> Result<Vec<CurvePoint>, TrainError> {
+    let csv_error = |source| TrainError::Csv {
+        path: path.to_owned(),
+        source,
+    };
+    let mut reader = csv::Reader::from_path(path).map_err(csv_error)?;
+    reader
+        .deserialize::<CurveRow>()
+        .map(|row| row.map(CurvePoint::from).map_err(csv_error))
+        .collect()
+}
+
+fn io(path: &Path, source: std::io::Error) -> TrainError {
+    TrainError::Io {
+        path: path.to_owned(),
+        source,
+    }
+}

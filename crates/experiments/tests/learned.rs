@@ -1,0 +1,192 @@
+//! Learned methods through the experiment crate: training folders, model
+//! discovery, the ablation's run folder, and resuming.
+
+use std::path::PathBuf;
+
+use pursuit_env::{Preset, RulesFile, Scenario};
+use pursuit_experiments::{
+    AblationConfig, AblationProgress, LearnerConfig, MappoMethod, Method, MethodError, Progress,
+    TrainSpec, read_curve, run_ablation, train_cell, write_ablation,
+};
+use pursuit_learn::mappo::{MappoConfig, Sampling};
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pursuit-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// MAPPO small enough to train in a fraction of a second.
+fn tiny_mappo() -> MappoConfig {
+    MappoConfig {
+        envs: 4,
+        steps_per_update: 128,
+        epochs: 2,
+        minibatch: 64,
+        total_steps: 256,
+        actor_hidden: vec![16],
+        critic_hidden: vec![16],
+        fly_encoder: 8,
+        ..MappoConfig::default()
+    }
+}
+
+fn small_rules() -> RulesFile {
+    RulesFile {
+        preset: Some(Preset::Paper),
+        width: Some(5),
+        height: Some(5),
+        max_steps: Some(60),
+        ..RulesFile::default()
+    }
+}
+
+#[test]
+fn a_training_folder_is_reused_and_serves_only_its_shape() {
+    let dir = temp("train");
+    let scenario = Scenario::new(small_rules().resolve(), 2, 2).unwrap();
+    let spec = TrainSpec {
+        learner: LearnerConfig::Mappo(tiny_mappo().check().unwrap()),
+        scenario,
+        seed: 3,
+    };
+    let mut points = 0;
+    let first = train_cell(&dir, &spec, &mut |_| points += 1).unwrap();
+    assert!(!first.reused);
+    assert_eq!(points, first.curve.len());
+    let again = train_cell(&dir, &spec, &mut |_| panic!("trained again")).unwrap();
+    assert!(again.reused);
+    let strip = |c: &[pursuit_learn::CurvePoint]| -> Vec<_> {
+        c.iter().map(|p| p.without_timing()).collect()
+    };
+    assert_eq!(strip(&again.curve), strip(&first.curve));
+    assert_eq!(read_curve(&dir.join("curve.csv")).unwrap(), again.curve);
+    // Another seed is another training: the folder is trained over.
+    let other = TrainSpec { seed: 4, ..spec };
+    assert!(!train_cell(&dir, &other, &mut |_| {}).unwrap().reused);
+
+    // The training folder (above model/) is enough to find the model.
+    let method = MappoMethod::load("mappo", std::slice::from_ref(&dir), Sampling::Greedy).unwrap();
+    assert!(method.policy(&scenario).is_ok());
+    let fewer = Scenario::new(small_rules().resolve(), 2, 1).unwrap();
+    assert!(
+        method.policy(&fewer).is_ok(),
+        "fewer flies fit the fly slots"
+    );
+    let more_spiders = Scenario::new(small_rules().resolve(), 3, 2).unwrap();
+    match method.policy(&more_spiders) {
+        Err(MethodError::Unsupported { why, .. }) => assert!(why.contains("3"), "{why}"),
+        other => panic!("expected Unsupported, got {:?}", other.map(|_| ())),
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn missing_model_paths_are_errors_naming_the_path() {
+    let dir = temp("no-model");
+    let err = MappoMethod::load("mappo", std::slice::from_ref(&dir), Sampling::Greedy)
+        .err()
+        .expect("no model there");
+    assert!(err.to_string().contains("does not exist"), "{err}");
+    std::fs::create_dir_all(&dir).unwrap();
+    let err = MappoMethod::load("mappo", std::slice::from_ref(&dir), Sampling::Greedy)
+        .err()
+        .expect("an empty folder");
+    assert!(err.to_string().contains("no model folder"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+struct Count(std::sync::atomic::AtomicUsize);
+
+impl Progress for Count {}
+
+impl AblationProgress for Count {
+    fn point(&self, _: usize, _: &pursuit_learn::CurvePoint) {
+        self.0.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+#[test]
+fn the_ablation_writes_table_one_and_figure_three_and_resumes() {
+    let dir = temp("ablation");
+    let config = AblationConfig {
+        rules: small_rules(),
+        spiders: 2,
+        flies: 2,
+        episodes: 20,
+        out: dir.clone(),
+        mappo: tiny_mappo(),
+        ..AblationConfig::default()
+    };
+    let ablation = config.validate().unwrap();
+    let progress = Count(Default::default());
+    let results = run_ablation(&ablation, &progress).unwrap();
+    assert_eq!(
+        progress.0.load(std::sync::atomic::Ordering::Relaxed),
+        3 * 2,
+        "two updates per variant"
+    );
+    let methods: Vec<_> = results
+        .evaluation
+        .cells
+        .iter()
+        .map(|c| c.result.method.as_str())
+        .collect();
+    assert_eq!(
+        methods,
+        ["mappo", "mappo-closest", "mappo-baseline", "closest"]
+    );
+    let files = write_ablation(&dir, &ablation, &results, 1.0).unwrap();
+    for file in &files {
+        assert!(
+            std::fs::metadata(dir.join(file)).unwrap().len() > 0,
+            "{file:?}"
+        );
+    }
+    for name in [
+        "fig3_reward.png",
+        "fig3_length.svg",
+        "curve_mappo-baseline.csv",
+    ] {
+        assert!(files.iter().any(|f| f.to_str() == Some(name)), "{name}");
+    }
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("## Table I"));
+    assert!(report.contains("| mappo-closest |"));
+    let saved =
+        AblationConfig::from_toml(&std::fs::read_to_string(dir.join("config.toml")).unwrap())
+            .unwrap();
+    assert_eq!(saved.rules.resolve(), config.rules.resolve());
+
+    // A second run finds every variant trained and gives the same table.
+    let again = run_ablation(&ablation, &Count(Default::default())).unwrap();
+    assert!(again.trainings.iter().all(|(_, t)| t.reused));
+    let table = |r: &pursuit_experiments::AblationResults| -> Vec<_> {
+        r.evaluation
+            .cells
+            .iter()
+            .map(|c| c.result.clone())
+            .map(|mut c| {
+                c.planning_ms = 0.0;
+                c
+            })
+            .collect()
+    };
+    assert_eq!(table(&again), table(&results));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_ablation_configurations_name_the_key() {
+    let error = |text: &str| match AblationConfig::from_toml(text).and_then(|c| c.validate()) {
+        Ok(_) => panic!("{text:?} was accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(error("variant = []").contains("variant"));
+    assert!(error("variants = []").contains("`variants`"));
+    assert!(error("variants = [\"closest\", \"closest\"]").contains("twice"));
+    assert!(error("baselines = [\"greedy\"]").contains("greedy"));
+    assert!(error("flies = 0").contains("`flies`"));
+    assert!(error("[mappo]\nclip = -1.0").contains("clip"));
+    assert!(error("[mappo]\nclipp = 1.0").contains("clipp"));
+}

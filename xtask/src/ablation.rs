@@ -1,0 +1,129 @@
+//! `cargo xtask ablation`: MAPPO with each reward scheme on 4 spiders × 10
+//! flies, evaluated on the same seeds; writes Table I and Fig. 3.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use pursuit_experiments::{
+    AblationConfig, AblationProgress, Progress, Trained, run_ablation, write_ablation,
+};
+use pursuit_learn::CurvePoint;
+
+/// Arguments of `cargo xtask ablation`; each flag overrides the configuration.
+#[derive(Args)]
+pub struct AblationArgs {
+    /// The ablation TOML (default: the built-in defaults, identical to configs/ablation.toml).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Training budget per variant in environment steps.
+    #[arg(long)]
+    steps: Option<u64>,
+    /// Evaluation episodes per method.
+    #[arg(long)]
+    episodes: Option<u64>,
+    /// Worker threads (0: every core). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// The run folder.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// One bar per variant's training, then one over evaluation episodes.
+struct Bars {
+    training: Vec<ProgressBar>,
+    evaluation: ProgressBar,
+}
+
+impl Progress for Bars {
+    fn episode_done(&self) {
+        self.evaluation.inc(1);
+    }
+}
+
+impl AblationProgress for Bars {
+    fn point(&self, index: usize, point: &CurvePoint) {
+        let bar = &self.training[index];
+        bar.set_position(point.steps);
+        bar.set_message(format!(
+            "{:.0} steps/s, length {}, reward {}",
+            point.timing.steps_per_second,
+            point.mean_length.map_or("–".into(), |v| format!("{v:.1}")),
+            point.mean_reward.map_or("–".into(), |v| format!("{v:.1}")),
+        ));
+    }
+
+    fn trained(&self, index: usize, trained: &Trained) {
+        let bar = &self.training[index];
+        let steps = trained.curve.last().map_or(0, |p| p.steps);
+        bar.set_position(steps);
+        bar.finish_with_message(format!(
+            "{} after {steps} steps, {:.0} s",
+            if trained.reused { "reused" } else { "done" },
+            trained.wall_seconds
+        ));
+    }
+}
+
+/// Runs the command.
+pub fn run(args: &AblationArgs) -> Result<()> {
+    let mut config = match &args.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading configuration {}", path.display()))?;
+            AblationConfig::from_toml(&text)
+                .with_context(|| format!("in configuration {}", path.display()))?
+        }
+        None => AblationConfig::default(),
+    };
+    config.mappo.total_steps = args.steps.unwrap_or(config.mappo.total_steps);
+    config.episodes = args.episodes.unwrap_or(config.episodes);
+    config.threads = args.threads.unwrap_or(config.threads);
+    config.out = args.out.clone().unwrap_or(config.out);
+    let ablation = config.validate()?;
+    let multi = MultiProgress::new();
+    let style = ProgressStyle::with_template(
+        "{prefix:>15} [{bar:30}] {human_pos}/{human_len} {msg} ({elapsed})",
+    )
+    .expect("static template")
+    .progress_chars("=> ");
+    let training = ablation
+        .variants
+        .iter()
+        .map(|(name, mappo)| {
+            let bar = multi.add(ProgressBar::new(mappo.total_steps).with_style(style.clone()));
+            bar.set_prefix(name.clone());
+            bar
+        })
+        .collect();
+    let methods = (ablation.variants.len() + config.baselines.len()) as u64;
+    let evaluation =
+        multi.add(ProgressBar::new(methods * config.episodes).with_style(style.clone()));
+    evaluation.set_prefix("evaluation");
+    evaluation.set_message("episodes");
+    let bars = Bars {
+        training,
+        evaluation,
+    };
+    let started = Instant::now();
+    let results = run_ablation(&ablation, &bars)?;
+    let wall = started.elapsed().as_secs_f64();
+    bars.evaluation.finish_and_clear();
+    let files = write_ablation(&config.out, &ablation, &results, wall)?;
+    println!("ablation in {wall:.1} s; Table I:");
+    for cell in &results.evaluation.cells {
+        let r = &cell.result;
+        println!(
+            "  {:<16} length {:7.2} ± {:<5.2} reward {:8.2} ± {:.2}",
+            r.method, r.mean_length, r.ci95_length, r.mean_reward, r.ci95_reward
+        );
+    }
+    println!("wrote {}:", config.out.display());
+    for file in &files {
+        println!("  {}", file.display());
+    }
+    Ok(())
+}
