@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use pursuit_experiments::{
-    AblationConfig, AblationProgress, Progress, Trained, run_ablation, write_ablation,
+    AblationConfig, Progress, TrainProgress, Trained, run_ablation, write_ablation,
 };
 use pursuit_learn::CurvePoint;
 
@@ -44,7 +44,7 @@ impl Progress for Bars {
     }
 }
 
-impl AblationProgress for Bars {
+impl TrainProgress for Bars {
     fn point(&self, index: usize, point: &CurvePoint) {
         let bar = &self.training[index];
         bar.set_position(point.steps);

@@ -2,13 +2,17 @@
 //! written to a run folder.
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use pursuit_experiments::{CellResult, ExperimentConfig, Progress, run, write_run};
+use pursuit_experiments::{
+    CellResult, Experiment, ExperimentConfig, LEARNED, Progress, TrainProgress, Trained, run,
+    train_learned, write_run,
+};
+use pursuit_learn::CurvePoint;
 
 use crate::cli;
 
@@ -39,6 +43,10 @@ pub struct ExperimentsArgs {
     /// The run folder.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Load learned methods' models from this folder (an earlier run folder,
+    /// or one with a subfolder per learned method) instead of training.
+    #[arg(long)]
+    models: Option<PathBuf>,
 }
 
 impl ExperimentsArgs {
@@ -68,6 +76,9 @@ impl ExperimentsArgs {
         config.seed = self.seed.unwrap_or(config.seed);
         config.threads = self.threads.unwrap_or(config.threads);
         config.out = self.out.clone().unwrap_or(config.out);
+        if self.models.is_some() {
+            config.training.models = self.models.clone();
+        }
         Ok(config)
     }
 }
@@ -93,10 +104,73 @@ impl Progress for Bar {
     }
 }
 
+/// One bar over every cell's training steps.
+struct TrainingBar {
+    bar: ProgressBar,
+    steps: Vec<AtomicU64>,
+    done: AtomicUsize,
+}
+
+impl TrainProgress for TrainingBar {
+    fn point(&self, index: usize, point: &CurvePoint) {
+        self.steps[index].store(point.steps, Ordering::Relaxed);
+        self.bar
+            .set_position(self.steps.iter().map(|s| s.load(Ordering::Relaxed)).sum());
+    }
+
+    fn trained(&self, index: usize, trained: &Trained) {
+        self.point(index, trained.curve.last().expect("at least one update"));
+        let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        self.bar
+            .set_message(format!("trainings {done}/{}", self.steps.len()));
+    }
+}
+
+/// Trains (or loads) the learned methods' models, with a progress bar.
+fn train(experiment: &mut Experiment) -> Result<()> {
+    let config = &experiment.config;
+    let learned = config
+        .methods
+        .iter()
+        .filter(|m| LEARNED.contains(&m.as_str()))
+        .count();
+    if learned == 0 {
+        return Ok(());
+    }
+    let jobs = learned * experiment.scenarios.len();
+    let bar = ProgressBar::new(jobs as u64 * config.params.mappo.total_steps).with_style(
+        ProgressStyle::with_template(
+            "training [{bar:30}] {percent}% {elapsed} elapsed, ETA {eta} · {msg}",
+        )
+        .expect("static template")
+        .progress_chars("=> "),
+    );
+    bar.set_message(format!("trainings 0/{jobs}"));
+    let progress = TrainingBar {
+        bar,
+        steps: (0..jobs).map(|_| AtomicU64::new(0)).collect(),
+        done: AtomicUsize::new(0),
+    };
+    let started = Instant::now();
+    let trainings = train_learned(experiment, &progress)?;
+    progress.bar.finish_and_clear();
+    if !trainings.is_empty() {
+        let reused = trainings.iter().filter(|t| t.trained.reused).count();
+        println!(
+            "{} trainings in {:.1} s ({reused} found done in {})",
+            trainings.len(),
+            started.elapsed().as_secs_f64(),
+            experiment.config.out.join("models").display()
+        );
+    }
+    Ok(())
+}
+
 /// Runs the command.
 pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
     let config = args.config()?;
-    let experiment = config.validate()?;
+    let mut experiment = config.validate()?;
+    train(&mut experiment)?;
     let total_cells = experiment.methods.len() * experiment.scenarios.len();
     let bar = ProgressBar::new(total_cells as u64 * config.episodes).with_style(
         ProgressStyle::with_template("[{bar:30}] {percent}% {elapsed} elapsed, ETA {eta} · {msg}")

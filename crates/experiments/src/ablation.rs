@@ -24,12 +24,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{ConfigError, Experiment, ExperimentConfig, OptimumConfig};
 use crate::learned::MappoMethod;
+use crate::learners::TrainingConfig;
 use crate::method::{Method, MethodParams, builtin};
 use crate::output::OutputError;
 use crate::report::{PairedDiff, csv, paired_lengths};
 use crate::runner::{Progress, RunResults, run};
 use crate::training::{
-    LearnerConfig, TrainError, TrainSpec, Trained, TrainedModel, train_cell, write_curve,
+    LearnerConfig, TrainError, TrainProgress, TrainSpec, Trained, TrainedModel, train_cell,
+    write_curve,
 };
 
 /// The ablation as written in TOML; unknown keys are errors.
@@ -187,13 +189,11 @@ impl AblationConfig {
     }
 }
 
-/// What the ablation reports as it goes.
-pub trait AblationProgress: Progress {
-    /// Variant `index` finished an update.
-    fn point(&self, _index: usize, _point: &CurvePoint) {}
-    /// Variant `index` finished training (or was found already trained).
-    fn trained(&self, _index: usize, _trained: &Trained) {}
-}
+/// What the ablation reports as it goes: its trainings (variant `index`
+/// in configuration order) and its evaluation episodes.
+pub trait AblationProgress: Progress + TrainProgress {}
+
+impl<T: Progress + TrainProgress> AblationProgress for T {}
 
 /// The trainings and the evaluation of an ablation.
 pub struct AblationResults {
@@ -287,6 +287,7 @@ pub fn run_ablation(
                 enabled: false,
                 ..OptimumConfig::default()
             },
+            training: TrainingConfig::default(),
         },
         rules: *ablation.scenario.rules(),
         scenarios: vec![ablation.scenario],

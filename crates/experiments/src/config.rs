@@ -9,6 +9,7 @@ use pursuit_reward::RewardConfig;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::learners::{LEARNED, TrainingConfig, Untrained};
 use crate::method::{Method, MethodError, MethodParams, builtin};
 
 /// An experiment as written in TOML. Every key has a default except what
@@ -42,6 +43,8 @@ pub struct ExperimentConfig {
     pub params: MethodParams,
     /// Exact optima for the cells small enough to solve.
     pub optimum: OptimumConfig,
+    /// How learned methods (`mappo`) get their models.
+    pub training: TrainingConfig,
 }
 
 /// Which cells get an exact optimum (`pursuit-exact`) beside the methods, so
@@ -86,6 +89,7 @@ impl Default for ExperimentConfig {
             reward: RewardConfig::default(),
             params: MethodParams::default(),
             optimum: OptimumConfig::default(),
+            training: TrainingConfig::default(),
         }
     }
 }
@@ -175,10 +179,23 @@ impl ExperimentConfig {
                 scenarios.push(scenario);
             }
         }
+        if self.methods.iter().any(|m| LEARNED.contains(&m.as_str())) {
+            self.params
+                .mappo
+                .clone()
+                .check()
+                .map_err(|e| invalid("params.mappo", &e.to_string()))?;
+        }
         let methods = self
             .methods
             .iter()
-            .map(|name| builtin(name, &self.params))
+            .map(|name| -> Result<Box<dyn Method>, MethodError> {
+                if LEARNED.contains(&name.as_str()) {
+                    Ok(Box::new(Untrained { name: name.clone() }))
+                } else {
+                    builtin(name, &self.params)
+                }
+            })
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Experiment {
             config: self.clone(),
@@ -206,7 +223,8 @@ pub struct Experiment {
     pub rules: Rules,
     /// The cells, spiders-major in configuration order.
     pub scenarios: Vec<Scenario>,
-    /// The methods, in configuration order.
+    /// The methods, in configuration order; learned methods serve nothing
+    /// until [`train_learned`](crate::train_learned) has given them models.
     pub methods: Vec<Box<dyn Method>>,
 }
 

@@ -14,6 +14,7 @@ mod config;
 mod eval;
 mod figures;
 mod learned;
+mod learners;
 mod method;
 mod output;
 mod report;
@@ -30,12 +31,13 @@ pub use eval::{
     CellResult, EpisodeResult, Summary, episode_rngs, episode_seed, evaluate, run_episode,
 };
 pub use learned::{MappoMethod, model_folders};
+pub use learners::{CellTraining, LEARNED, LearnersError, TrainingConfig, cell_dir, train_learned};
 pub use method::{BUILTIN, Method, MethodError, MethodParams, builtin};
 pub use output::{OutputError, RunFiles, write_run};
 pub use report::{Gap, PairedDiff, ResultsFile, csv, gaps, markdown, paired_lengths};
 pub use runner::{CellOutcome, Optimum, Progress, RunResults, Silent, rules_label, run};
 pub use stats::{Estimate, Z95};
 pub use training::{
-    CURVE_FILE, LearnerConfig, MODEL_DIR, TRAIN_FILE, TrainError, TrainSpec, Trained, TrainedModel,
-    read_curve, train_cell, write_curve,
+    CURVE_FILE, LearnerConfig, MODEL_DIR, TRAIN_FILE, TrainError, TrainProgress, TrainSpec,
+    Trained, TrainedModel, read_curve, train_cell, write_curve,
 };

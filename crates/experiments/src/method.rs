@@ -5,6 +5,7 @@ use std::sync::Mutex;
 
 use pursuit_exact::{ExactConfig, OptimalPolicy, solve};
 use pursuit_heuristics::Heuristic;
+use pursuit_learn::MappoConfig;
 use pursuit_rollout::{Rollout, RolloutConfig, Search, ValidRolloutConfig};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -78,6 +79,8 @@ pub struct MethodParams {
     pub rollout: RolloutConfig,
     /// The exact solver's settings for `optimal` (`[params.exact]`).
     pub exact: ExactConfig,
+    /// MAPPO's hyper-parameters for `mappo` (`[params.mappo]`).
+    pub mappo: MappoConfig,
 }
 
 /// A built-in method by name, with its parameters from `params`.

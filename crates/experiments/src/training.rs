@@ -85,6 +85,14 @@ impl TrainSpec {
     }
 }
 
+/// What a series of trainings reports as it goes; nothing by default.
+pub trait TrainProgress: Sync {
+    /// Training `index` finished an update.
+    fn point(&self, _index: usize, _point: &CurvePoint) {}
+    /// Training `index` finished, or was found already done.
+    fn trained(&self, _index: usize, _trained: &Trained) {}
+}
+
 /// A finished training.
 #[derive(Clone, Debug)]
 pub struct Trained {

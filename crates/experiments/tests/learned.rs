@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use pursuit_env::{Preset, RulesFile, Scenario};
 use pursuit_experiments::{
-    AblationConfig, AblationProgress, LearnerConfig, MappoMethod, Method, MethodError, Progress,
+    AblationConfig, LearnerConfig, MappoMethod, Method, MethodError, Progress, TrainProgress,
     TrainSpec, read_curve, run_ablation, train_cell, write_ablation,
 };
 use pursuit_learn::mappo::{MappoConfig, Sampling};
@@ -100,7 +100,7 @@ struct Count(std::sync::atomic::AtomicUsize);
 
 impl Progress for Count {}
 
-impl AblationProgress for Count {
+impl TrainProgress for Count {
     fn point(&self, _: usize, _: &pursuit_learn::CurvePoint) {
         self.0.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     }
@@ -189,4 +189,59 @@ fn bad_ablation_configurations_name_the_key() {
     assert!(error("flies = 0").contains("`flies`"));
     assert!(error("[mappo]\nclip = -1.0").contains("clip"));
     assert!(error("[mappo]\nclipp = 1.0").contains("clipp"));
+}
+
+#[test]
+fn the_grid_trains_learned_methods_per_cell_and_resumes() {
+    let dir = temp("grid");
+    let config = pursuit_experiments::ExperimentConfig {
+        rules: small_rules(),
+        spiders: vec![1, 2],
+        flies: vec![1],
+        methods: vec!["closest".into(), "mappo".into()],
+        episodes: 10,
+        out: dir.clone(),
+        params: pursuit_experiments::MethodParams {
+            mappo: tiny_mappo(),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let mut experiment = config.validate().unwrap();
+    let err = pursuit_experiments::run(&experiment, &pursuit_experiments::Silent)
+        .err()
+        .expect("mappo has no models yet");
+    assert!(err.to_string().contains("not trained yet"), "{err}");
+    let trainings =
+        pursuit_experiments::train_learned(&mut experiment, &Count(Default::default())).unwrap();
+    assert_eq!(trainings.len(), 2);
+    assert!(dir.join("models/mappo/2x1/model/model.toml").is_file());
+    let results = pursuit_experiments::run(&experiment, &pursuit_experiments::Silent).unwrap();
+    assert_eq!(results.cells.len(), 4);
+
+    let mut again = config.validate().unwrap();
+    let trainings =
+        pursuit_experiments::train_learned(&mut again, &Count(Default::default())).unwrap();
+    assert!(trainings.iter().all(|t| t.trained.reused));
+    // Loading from the run folder instead of training serves the same cells.
+    let mut loaded = pursuit_experiments::ExperimentConfig {
+        training: pursuit_experiments::TrainingConfig {
+            models: Some(dir.clone()),
+            ..Default::default()
+        },
+        ..config
+    }
+    .validate()
+    .unwrap();
+    assert!(
+        pursuit_experiments::train_learned(&mut loaded, &Count(Default::default()))
+            .unwrap()
+            .is_empty()
+    );
+    let reloaded = pursuit_experiments::run(&loaded, &pursuit_experiments::Silent).unwrap();
+    let lengths = |r: &pursuit_experiments::RunResults| -> Vec<f64> {
+        r.cells.iter().map(|c| c.result.mean_length).collect()
+    };
+    assert_eq!(lengths(&reloaded), lengths(&results));
+    std::fs::remove_dir_all(&dir).unwrap();
 }
