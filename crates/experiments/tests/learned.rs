@@ -208,9 +208,9 @@ fn the_grid_trains_learned_methods_per_cell_and_resumes() {
         ..Default::default()
     };
     let mut experiment = config.validate().unwrap();
-    let err = pursuit_experiments::run(&experiment, &pursuit_experiments::Silent)
-        .err()
-        .expect("mappo has no models yet");
+    let Err(err) = pursuit_experiments::run(&experiment, &pursuit_experiments::Silent) else {
+        panic!("mappo has no models yet");
+    };
     assert!(err.to_string().contains("not trained yet"), "{err}");
     let trainings =
         pursuit_experiments::train_learned(&mut experiment, &Count(Default::default())).unwrap();
