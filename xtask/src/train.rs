@@ -38,6 +38,10 @@ pub struct TrainArgs {
     /// Training budget in environment steps (default: the configuration's, 1,000,000).
     #[arg(long)]
     steps: Option<u64>,
+    /// Early-stopping patience in environment steps (default: the
+    /// configuration's, 100,000; 0 trains the whole budget).
+    #[arg(long)]
+    patience: Option<u64>,
     /// Training seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -77,6 +81,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     }
     config.total_steps = args.steps.unwrap_or(config.total_steps);
     config.backend = args.backend.unwrap_or(config.backend);
+    config.patience = args.patience.unwrap_or(config.patience);
     let config = config.check()?;
     let rules = cli::rules(&args.rules)?;
     let scenario = Scenario::new(rules, args.spiders, args.flies)

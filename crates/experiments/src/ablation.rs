@@ -292,6 +292,7 @@ pub fn run_ablation(
         rules: *ablation.scenario.rules(),
         scenarios: vec![ablation.scenario],
         methods,
+        trainings: Vec::new(),
     };
     let evaluation = run(&experiment, progress)?;
     Ok(AblationResults {

@@ -202,6 +202,7 @@ impl ExperimentConfig {
             rules,
             scenarios,
             methods,
+            trainings: Vec::new(),
         })
     }
 }
@@ -226,6 +227,9 @@ pub struct Experiment {
     /// The methods, in configuration order; learned methods serve nothing
     /// until [`train_learned`](crate::train_learned) has given them models.
     pub methods: Vec<Box<dyn Method>>,
+    /// The learned methods' trainings, filled by
+    /// [`train_learned`](crate::train_learned) (empty when models were loaded).
+    pub trainings: Vec<crate::CellTraining>,
 }
 
 #[cfg(test)]

@@ -114,7 +114,8 @@ pub fn cell_dir(out: &Path, method: &str, scenario: &Scenario) -> PathBuf {
 /// Trains every learned method on every cell of `experiment` (cells side by
 /// side on the configured threads; finished cells are loaded), or loads
 /// them from `[training] models`, and puts the methods in place for
-/// [`run`](crate::run). Returns the trainings in order, empty when loading.
+/// [`run`](crate::run). Returns the trainings in order (also kept in
+/// `experiment.trainings` for the report), empty when loading.
 pub fn train_learned(
     experiment: &mut Experiment,
     progress: &dyn TrainProgress,
@@ -212,5 +213,6 @@ pub fn train_learned(
             config.training.sampling,
         ));
     }
+    experiment.trainings = trainings.clone();
     Ok(trainings)
 }

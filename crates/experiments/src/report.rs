@@ -224,7 +224,57 @@ pub fn markdown(
         );
     }
     optimality(&mut md, experiment, results);
+    training(&mut md, experiment);
     md
+}
+
+/// The training section: every learned method's cells, what they cost and
+/// where their models are.
+fn training(md: &mut String, experiment: &Experiment) {
+    if experiment.trainings.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "## Training
+
+One model per cell, seed {}; each cell's training folder (model,          `curve.csv`, `train.toml`) is under `models/`. *Reused*: found finished in the run          folder and loaded instead of trained.
+",
+        experiment.config.training.seed
+    );
+    let _ = writeln!(
+        md,
+        "| method | cell | steps | training time | steps/s | last 100 training episodes: mean length | reused |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    for t in &experiment.trainings {
+        let last = t.trained.curve.last();
+        let steps = last.map_or(0, |p| p.steps);
+        let _ = writeln!(
+            md,
+            "| {} | {}×{} | {steps} | {:.0} s | {:.0} | {} | {} |",
+            t.method,
+            t.scenario.spiders(),
+            t.scenario.flies(),
+            t.trained.wall_seconds,
+            steps as f64 / t.trained.wall_seconds.max(1e-9),
+            last.and_then(|p| p.mean_length)
+                .map_or("–".into(), |l| format!("{l:.2}")),
+            if t.trained.reused { "yes" } else { "no" }
+        );
+    }
+    let total: f64 = experiment
+        .trainings
+        .iter()
+        .filter(|t| !t.trained.reused)
+        .map(|t| t.trained.wall_seconds)
+        .sum();
+    let _ = writeln!(
+        md,
+        "
+Training time of this run, summed over cells: {total:.0} s.
+"
+    );
 }
 
 /// The optimality-gap section: the exact optima and each method's ratio to them.
