@@ -9,7 +9,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pursuit_env::Scenario;
 use pursuit_experiments::{
-    CellResult, MappoMethod, Method, MethodParams, Summary, builtin, evaluate,
+    CellResult, LearnedMethod, Learner, Method, MethodParams, Summary, builtin, evaluate,
 };
 use pursuit_learn::mappo::Sampling;
 use pursuit_reward::{RewardConfig, Scheme};
@@ -22,7 +22,7 @@ use crate::cli;
 pub struct EvalArgs {
     /// Methods, comma-separated: random, closest, hungarian-greedy, rollout,
     /// rollout-joint, optimal (small scenarios only: solved exactly first),
-    /// mappo (needs --model).
+    /// mappo, dqn (need --model).
     #[arg(long, default_value = "closest")]
     method: String,
     /// A rule preset (paper, contact, ma-gym) or a rules TOML file.
@@ -46,7 +46,7 @@ pub struct EvalArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
-    /// Model folders for learned methods (mappo): a folder holding
+    /// Model folders for learned methods (mappo, dqn): a folder holding
     /// `model.toml`, or one above such folders (a training or run folder);
     /// repeat the flag or separate with commas. Each cell is served by the
     /// model trained on exactly its shape, else by the first that can serve it.
@@ -98,11 +98,12 @@ impl RolloutArgs {
 
 /// A method by name: a learned one from `--model`, else a built-in.
 fn method(name: &str, params: &MethodParams, args: &EvalArgs) -> Result<Box<dyn Method>> {
-    if name == "mappo" {
+    if let Some(learner) = Learner::from_name(name) {
         if args.model.is_empty() {
             bail!(
-                "--method mappo needs --model PATH: a model folder written by `cargo xtask train` \
-                 (its model/ subfolder) or any folder above one"
+                "--method {name} needs --model PATH: a training folder written by `cargo xtask \
+                 train`, a run folder of `cargo xtask experiments`, or any folder above model \
+                 folders"
             );
         }
         let sampling = if args.stochastic {
@@ -110,7 +111,12 @@ fn method(name: &str, params: &MethodParams, args: &EvalArgs) -> Result<Box<dyn 
         } else {
             Sampling::Greedy
         };
-        return Ok(Box::new(MappoMethod::load(name, &args.model, sampling)?));
+        return Ok(Box::new(LearnedMethod::load(
+            name,
+            learner,
+            &args.model,
+            sampling,
+        )?));
     }
     Ok(builtin(name, params)?)
 }

@@ -3,6 +3,7 @@
 //! typed errors and data.
 
 mod ablation;
+mod bench_train;
 mod cli;
 mod eval;
 mod exact;
@@ -31,6 +32,8 @@ enum Command {
     /// Train MAPPO with each reward scheme on 4 spiders × 10 flies and write
     /// Table I and Fig. 3.
     Ablation(ablation::AblationArgs),
+    /// Train the same budget on every Burn backend and print steps per second.
+    BenchTrain(bench_train::BenchTrainArgs),
     /// Solve a small scenario exactly (value iteration) and evaluate
     /// heuristics exactly.
     Exact(exact::ExactArgs),
@@ -43,5 +46,6 @@ fn main() -> anyhow::Result<()> {
         Command::Exact(args) => exact::run(&args),
         Command::Train(args) => train::run(&args),
         Command::Ablation(args) => ablation::run(&args),
+        Command::BenchTrain(args) => bench_train::run(&args),
     }
 }

@@ -3,14 +3,15 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pursuit_env::Scenario;
 use pursuit_experiments::{
-    CellResult, LearnerConfig, MODEL_DIR, MappoMethod, Method, Summary, TrainSpec, builtin,
-    evaluate, train_cell,
+    CellResult, LearnedMethod, Learner, LearnerConfig, MODEL_DIR, Method, Summary, TrainSpec,
+    builtin, evaluate, train_cell,
 };
+use pursuit_learn::dqn::DqnConfig;
 use pursuit_learn::mappo::{MappoConfig, Sampling};
 use pursuit_learn::{Backend, CurvePoint};
 use pursuit_reward::{RewardConfig, Scheme};
@@ -20,7 +21,7 @@ use crate::cli;
 /// Arguments of `cargo xtask train`; flags override the configuration file.
 #[derive(Args)]
 pub struct TrainArgs {
-    /// The learner: mappo.
+    /// The learner: mappo or dqn.
     #[arg(long, default_value = "mappo")]
     method: String,
     /// Spiders of the cell.
@@ -45,7 +46,8 @@ pub struct TrainArgs {
     /// Training seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// The learner's TOML configuration (default: the paper's hyper-parameters).
+    /// The learner's TOML configuration (default: configs/mappo.toml or
+    /// configs/dqn.toml, the built-in defaults).
     #[arg(long)]
     config: Option<PathBuf>,
     /// Burn backend (ndarray, flex; default: the configuration's, ndarray).
@@ -60,29 +62,76 @@ pub struct TrainArgs {
     eval: u64,
 }
 
+/// The flags that override any learner's configuration.
+struct Overrides {
+    reward: Option<Scheme>,
+    steps: Option<u64>,
+    patience: Option<u64>,
+    backend: Option<Backend>,
+}
+
+/// Applies `overrides` to one learner's configuration fields.
+macro_rules! apply {
+    ($config:expr, $o:expr) => {{
+        let mut config = $config;
+        if let Some(scheme) = $o.reward {
+            config.reward = RewardConfig {
+                scheme,
+                ..config.reward
+            };
+        }
+        config.total_steps = $o.steps.unwrap_or(config.total_steps);
+        config.patience = $o.patience.unwrap_or(config.patience);
+        config.backend = $o.backend.unwrap_or(config.backend);
+        config
+    }};
+}
+
+/// The learner's configuration: the file (or the defaults) with the flags applied.
+fn learner_config(args: &TrainArgs) -> Result<LearnerConfig> {
+    let learner = Learner::from_name(&args.method)
+        .with_context(|| format!("--method {:?}: the learners are mappo and dqn", args.method))?;
+    let text = match &args.config {
+        Some(path) => Some(
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?,
+        ),
+        None => None,
+    };
+    let context = || match &args.config {
+        Some(path) => format!("in {}", path.display()),
+        None => "in the default configuration".into(),
+    };
+    let o = Overrides {
+        reward: args.reward,
+        steps: args.steps,
+        patience: args.patience,
+        backend: args.backend,
+    };
+    Ok(match learner {
+        Learner::Mappo => {
+            let config = match &text {
+                Some(text) => MappoConfig::from_toml(text).with_context(context)?,
+                None => MappoConfig::default(),
+            };
+            LearnerConfig::Mappo(apply!(config, o).check().with_context(context)?)
+        }
+        Learner::Dqn => {
+            let config = match &text {
+                Some(text) => DqnConfig::from_toml(text).with_context(context)?,
+                None => DqnConfig::default(),
+            };
+            LearnerConfig::Dqn(apply!(config, o).check().with_context(context)?)
+        }
+    })
+}
+
 /// Runs the command.
 pub fn run(args: &TrainArgs) -> Result<()> {
-    if args.method != "mappo" {
-        bail!("--method {:?}: the learners are mappo", args.method);
-    }
-    let mut config = match &args.config {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading {}", path.display()))?;
-            MappoConfig::from_toml(&text).with_context(|| format!("in {}", path.display()))?
-        }
-        None => MappoConfig::default(),
+    let learner = learner_config(args)?;
+    let (total_steps, scheme) = match &learner {
+        LearnerConfig::Mappo(c) => (c.total_steps, c.reward.scheme),
+        LearnerConfig::Dqn(c) => (c.total_steps, c.reward.scheme),
     };
-    if let Some(scheme) = args.reward {
-        config.reward = RewardConfig {
-            scheme,
-            ..config.reward
-        };
-    }
-    config.total_steps = args.steps.unwrap_or(config.total_steps);
-    config.backend = args.backend.unwrap_or(config.backend);
-    config.patience = args.patience.unwrap_or(config.patience);
-    let config = config.check()?;
     let rules = cli::rules(&args.rules)?;
     let scenario = Scenario::new(rules, args.spiders, args.flies)
         .with_context(|| format!("{} spiders × {} flies", args.spiders, args.flies))?;
@@ -92,16 +141,16 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             args.method,
             args.spiders,
             args.flies,
-            config.reward.scheme.name(),
+            scheme.name(),
             args.seed
         ))
     });
     let spec = TrainSpec {
-        learner: LearnerConfig::Mappo(config.clone()),
+        learner,
         scenario,
         seed: args.seed,
     };
-    let bar = ProgressBar::new(config.total_steps).with_style(
+    let bar = ProgressBar::new(total_steps).with_style(
         ProgressStyle::with_template(
             "{prefix} [{bar:30}] {human_pos}/{human_len} steps, {msg}, {elapsed} elapsed, ETA {eta}",
         )
@@ -139,7 +188,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     );
     println!("wrote {} (model in {}/)", out.display(), MODEL_DIR);
     if args.eval > 0 {
-        evaluate_against_closest(&out, &scenario, args.eval)?;
+        evaluate_against_closest(&args.method, &out, &scenario, args.eval)?;
     }
     Ok(())
 }
@@ -161,12 +210,14 @@ fn opt(value: Option<f32>) -> String {
 /// Greedy evaluation of the new model beside `closest` on the experiment
 /// runner's default evaluation seed.
 fn evaluate_against_closest(
+    name: &str,
     out: &std::path::Path,
     scenario: &Scenario,
     episodes: u64,
 ) -> Result<()> {
     const SEED: u64 = 2024;
-    let learned = MappoMethod::load("mappo", &[out.join(MODEL_DIR)], Sampling::Greedy)?;
+    let learner = Learner::from_name(name).context("a learner")?;
+    let learned = LearnedMethod::load(name, learner, &[out.join(MODEL_DIR)], Sampling::Greedy)?;
     let closest = builtin("closest", &Default::default())?;
     let reward = RewardConfig::default();
     for method in [&learned as &dyn Method, closest.as_ref()] {

@@ -16,22 +16,21 @@ use std::path::{Path, PathBuf};
 
 use pursuit_env::{Preset, Rules, RulesFile, Scenario};
 use pursuit_learn::CurvePoint;
-use pursuit_learn::mappo::{MappoConfig, MappoModel, Sampling, ValidMappoConfig};
+use pursuit_learn::mappo::{MappoConfig, Sampling, ValidMappoConfig};
 use pursuit_plot::{Figure, Panel, Point, Series, write_both};
 use pursuit_reward::{RewardConfig, Scheme};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::config::{ConfigError, Experiment, ExperimentConfig, OptimumConfig};
-use crate::learned::MappoMethod;
+use crate::learned::LearnedMethod;
 use crate::learners::TrainingConfig;
 use crate::method::{Method, MethodParams, builtin};
 use crate::output::OutputError;
 use crate::report::{PairedDiff, csv, paired_lengths};
 use crate::runner::{Progress, RunResults, run};
 use crate::training::{
-    LearnerConfig, TrainError, TrainProgress, TrainSpec, Trained, TrainedModel, train_cell,
-    write_curve,
+    LearnerConfig, TrainError, TrainProgress, TrainSpec, Trained, train_cell, write_curve,
 };
 
 /// The ablation as written in TOML; unknown keys are errors.
@@ -227,13 +226,7 @@ pub fn run_ablation(
     progress: &dyn AblationProgress,
 ) -> Result<AblationResults, AblationError> {
     let config = &ablation.config;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(config.threads)
-        .build()
-        .map_err(|e| ConfigError::Invalid {
-            key: "threads",
-            why: e.to_string(),
-        })?;
+    let pool = crate::runner::pool(config.threads)?;
     let trainings = pool.install(|| {
         ablation
             .variants
@@ -260,9 +253,8 @@ pub fn run_ablation(
     let mut methods: Vec<Box<dyn Method>> = trainings
         .iter()
         .map(|(name, trained)| {
-            let TrainedModel::Mappo(model) = &trained.model;
-            let models: Vec<(PathBuf, MappoModel)> = vec![(config.out.join(name), model.clone())];
-            Box::new(MappoMethod::from_models(name, models, config.sampling)) as Box<dyn Method>
+            let models = vec![(config.out.join(name), trained.model.clone())];
+            Box::new(LearnedMethod::from_models(name, models, config.sampling)) as Box<dyn Method>
         })
         .collect();
     for name in &config.baselines {

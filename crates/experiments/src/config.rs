@@ -179,12 +179,14 @@ impl ExperimentConfig {
                 scenarios.push(scenario);
             }
         }
-        if self.methods.iter().any(|m| LEARNED.contains(&m.as_str())) {
-            self.params
-                .mappo
-                .clone()
-                .check()
-                .map_err(|e| invalid("params.mappo", &e.to_string()))?;
+        for name in &self.methods {
+            if let Some(learner) = crate::Learner::from_name(name) {
+                let mix: Vec<usize> = match self.training.layout {
+                    crate::Layout::PerCell => Vec::new(),
+                    crate::Layout::PerSpiderCount => self.flies.clone(),
+                };
+                crate::learners::learner_config(learner, &self.params, &mix)?;
+            }
         }
         let methods = self
             .methods

@@ -4,6 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use pursuit_env::{Policy, Scenario};
+use pursuit_learn::LearnError;
+use pursuit_learn::dqn::DqnModel;
 use pursuit_learn::mappo::{MappoModel, Sampling};
 
 use crate::method::{Method, MethodError};
@@ -11,23 +13,105 @@ use crate::method::{Method, MethodError};
 /// The file that marks a model folder.
 const MODEL_MARKER: &str = "model.toml";
 
-/// Every model folder at or below `path`, sorted: `path` itself if it holds a
-/// `model.toml`, otherwise every folder beneath it that does (so a whole
-/// training run folder can be given).
-pub fn model_folders(path: &Path) -> Result<Vec<PathBuf>, MethodError> {
+/// Which learner made a model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Learner {
+    /// MAPPO (`pursuit_learn::mappo`).
+    Mappo,
+    /// Independent DQN (`pursuit_learn::dqn`).
+    Dqn,
+}
+
+impl Learner {
+    /// Every learner.
+    pub const ALL: [Learner; 2] = [Learner::Mappo, Learner::Dqn];
+
+    /// The method name of the learner's policies.
+    pub fn name(self) -> &'static str {
+        match self {
+            Learner::Mappo => "mappo",
+            Learner::Dqn => "dqn",
+        }
+    }
+
+    /// The learner of a method name.
+    pub fn from_name(name: &str) -> Option<Learner> {
+        Learner::ALL.into_iter().find(|l| l.name() == name)
+    }
+}
+
+/// A trained model of either learner.
+#[derive(Clone, Debug)]
+pub enum LearnedModel {
+    /// A MAPPO model.
+    Mappo(MappoModel),
+    /// A DQN model.
+    Dqn(DqnModel),
+}
+
+impl LearnedModel {
+    /// Loads the model folder `dir`, made by `learner`.
+    pub fn load(learner: Learner, dir: &Path) -> Result<LearnedModel, LearnError> {
+        Ok(match learner {
+            Learner::Mappo => LearnedModel::Mappo(MappoModel::load(dir)?),
+            Learner::Dqn => LearnedModel::Dqn(DqnModel::load(dir)?),
+        })
+    }
+
+    /// Spiders and flies of the training scenario.
+    pub fn trained_on(&self) -> (usize, usize) {
+        match self {
+            LearnedModel::Mappo(m) => (m.spec.spiders, m.spec.flies),
+            LearnedModel::Dqn(m) => (m.spec.spiders, m.spec.flies),
+        }
+    }
+
+    /// Whether the model can serve `scenario`, or why not.
+    pub fn check(&self, scenario: &Scenario) -> Result<(), LearnError> {
+        match self {
+            LearnedModel::Mappo(m) => m.spec.check(scenario),
+            LearnedModel::Dqn(m) => m.spec.check(scenario),
+        }
+    }
+
+    /// A policy for `scenario`; DQN's is always greedy.
+    pub fn policy(
+        &self,
+        scenario: &Scenario,
+        sampling: Sampling,
+    ) -> Result<Box<dyn Policy + Send>, LearnError> {
+        Ok(match self {
+            LearnedModel::Mappo(m) => Box::new(m.policy(scenario, sampling)?),
+            LearnedModel::Dqn(m) => Box::new(m.policy(scenario)?),
+        })
+    }
+}
+
+/// Every model folder for `learner` at or below `path`, sorted: `path` itself
+/// if it holds a `model.toml`; else, if `path/models/<name>` or
+/// `path/<name>` exists (a run folder, or a folder of learners), the model
+/// folders below that; else every model folder below `path`.
+pub fn model_folders(path: &Path, learner: Learner) -> Result<Vec<PathBuf>, MethodError> {
     if !path.exists() {
         return Err(MethodError::Other(format!(
             "model path {} does not exist (train one with `cargo xtask train`)",
             path.display()
         )));
     }
+    let root = [
+        path.join("models").join(learner.name()),
+        path.join(learner.name()),
+    ]
+    .into_iter()
+    .find(|dir| !path.join(MODEL_MARKER).is_file() && dir.is_dir())
+    .unwrap_or_else(|| path.to_owned());
     let mut found = Vec::new();
-    collect(path, &mut found)
-        .map_err(|e| MethodError::Other(format!("reading {}: {e}", path.display())))?;
+    collect(&root, &mut found)
+        .map_err(|e| MethodError::Other(format!("reading {}: {e}", root.display())))?;
     if found.is_empty() {
         return Err(MethodError::Other(format!(
             "no model folder (one holding {MODEL_MARKER}) at or below {}",
-            path.display()
+            root.display()
         )));
     }
     found.sort();
@@ -50,43 +134,45 @@ fn collect(dir: &Path, found: &mut Vec<PathBuf>) -> std::io::Result<()> {
     Ok(())
 }
 
-/// MAPPO as a method: a set of trained models, each serving the scenarios
+/// A learned method: a set of trained models, each serving the scenarios
 /// its description allows; a scenario goes to the model trained on exactly
 /// its shape if there is one, else to the first that can serve it.
-pub struct MappoMethod {
+pub struct LearnedMethod {
     name: String,
-    models: Vec<(PathBuf, MappoModel)>,
+    models: Vec<(PathBuf, LearnedModel)>,
     sampling: Sampling,
 }
 
-impl MappoMethod {
-    /// Loads every model folder at or below each of `paths` (see [`model_folders`]).
+impl LearnedMethod {
+    /// Loads every model folder of `learner` at or below each of `paths`
+    /// (see [`model_folders`]).
     pub fn load(
         name: impl Into<String>,
+        learner: Learner,
         paths: &[PathBuf],
         sampling: Sampling,
-    ) -> Result<MappoMethod, MethodError> {
+    ) -> Result<LearnedMethod, MethodError> {
         let name = name.into();
         let mut models = Vec::new();
         for path in paths {
-            for dir in model_folders(path)? {
-                let model = MappoModel::load(&dir).map_err(|e| {
+            for dir in model_folders(path, learner)? {
+                let model = LearnedModel::load(learner, &dir).map_err(|e| {
                     MethodError::Other(format!("{name}: loading {}: {e}", dir.display()))
                 })?;
                 models.push((dir, model));
             }
         }
-        Ok(MappoMethod::from_models(name, models, sampling))
+        Ok(LearnedMethod::from_models(name, models, sampling))
     }
 
     /// A method over models already in memory, each with the folder it came
     /// from (used in messages only).
     pub fn from_models(
         name: impl Into<String>,
-        models: Vec<(PathBuf, MappoModel)>,
+        models: Vec<(PathBuf, LearnedModel)>,
         sampling: Sampling,
-    ) -> MappoMethod {
-        MappoMethod {
+    ) -> LearnedMethod {
+        LearnedMethod {
             name: name.into(),
             models,
             sampling,
@@ -95,18 +181,18 @@ impl MappoMethod {
 
     /// The model that serves `scenario`: the one trained on its exact shape,
     /// else the first whose description accepts it.
-    fn model_for(&self, scenario: &Scenario) -> Result<&MappoModel, MethodError> {
-        let exact = self.models.iter().find(|(_, m)| {
-            m.spec.spiders == scenario.spiders()
-                && m.spec.flies == scenario.flies()
-                && m.spec.check(scenario).is_ok()
-        });
+    fn model_for(&self, scenario: &Scenario) -> Result<&LearnedModel, MethodError> {
+        let shape = (scenario.spiders(), scenario.flies());
+        let exact = self
+            .models
+            .iter()
+            .find(|(_, m)| m.trained_on() == shape && m.check(scenario).is_ok());
         if let Some((_, model)) = exact {
             return Ok(model);
         }
         let mut reasons = Vec::new();
         for (dir, model) in &self.models {
-            match model.spec.check(scenario) {
+            match model.check(scenario) {
                 Ok(()) => return Ok(model),
                 Err(e) => reasons.push(format!("{}: {e}", dir.display())),
             }
@@ -124,16 +210,14 @@ impl MappoMethod {
     }
 }
 
-impl Method for MappoMethod {
+impl Method for LearnedMethod {
     fn name(&self) -> String {
         self.name.clone()
     }
 
     fn policy(&self, scenario: &Scenario) -> Result<Box<dyn Policy + Send>, MethodError> {
-        let model = self.model_for(scenario)?;
-        model
+        self.model_for(scenario)?
             .policy(scenario, self.sampling)
-            .map(|policy| Box::new(policy) as Box<dyn Policy + Send>)
             .map_err(|e| MethodError::Unsupported {
                 method: self.name.clone(),
                 spiders: scenario.spiders(),

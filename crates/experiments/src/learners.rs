@@ -11,25 +11,38 @@
 use std::path::{Path, PathBuf};
 
 use pursuit_env::{Policy, Scenario};
-use pursuit_learn::mappo::{MappoModel, Sampling};
+use pursuit_learn::mappo::Sampling;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::config::{ConfigError, Experiment};
-use crate::learned::MappoMethod;
-use crate::method::{Method, MethodError};
-use crate::training::{
-    LearnerConfig, TrainError, TrainProgress, TrainSpec, Trained, TrainedModel, train_cell,
-};
+use crate::learned::{LearnedMethod, Learner};
+use crate::method::{Method, MethodError, MethodParams};
+use crate::training::{LearnerConfig, TrainError, TrainProgress, TrainSpec, Trained, train_cell};
 
-/// The method names that learn, in the order [`train_learned`] handles them.
-pub const LEARNED: [&str; 1] = ["mappo"];
+/// The method names that learn.
+pub const LEARNED: [&str; 2] = ["mappo", "dqn"];
+
+/// Which models a learned method trains for the grid.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Layout {
+    /// One model per cell, trained on that cell (the paper's reading).
+    #[default]
+    PerCell,
+    /// One model per spider count, trained on a mix of the grid's fly
+    /// counts (one count per training environment) and serving them all,
+    /// which SPEC section 5's variable-object representation allows.
+    PerSpiderCount,
+}
 
 /// How learned methods get their models (`[training]`).
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrainingConfig {
-    /// Training seed of every cell.
+    /// Which models to train.
+    pub layout: Layout,
+    /// Training seed of every model.
     pub seed: u64,
     /// Load models from this folder instead of training: a run folder
     /// (its `models/`) or a folder with one subfolder per learned method.
@@ -41,6 +54,7 @@ pub struct TrainingConfig {
 impl Default for TrainingConfig {
     fn default() -> Self {
         TrainingConfig {
+            layout: Layout::PerCell,
             seed: 1,
             models: None,
             sampling: Sampling::Greedy,
@@ -68,13 +82,16 @@ impl Method for Untrained {
     }
 }
 
-/// One cell's training in an experiment.
+/// One training in an experiment: a cell's, or a spider count's.
 #[derive(Clone, Debug)]
 pub struct CellTraining {
     /// The learned method.
     pub method: String,
-    /// The cell.
+    /// The training scenario (per spider count: the largest fly count).
     pub scenario: Scenario,
+    /// The fly counts trained on, one per training environment in turn
+    /// (just the scenario's under `per-cell`).
+    pub fly_mix: Vec<usize>,
     /// Its training folder.
     pub dir: PathBuf,
     /// The training (loaded if it was already done).
@@ -104,11 +121,16 @@ pub enum LearnersError {
     Method(#[from] MethodError),
 }
 
-/// The folder of `method`'s models for `scenario` in a run folder.
-pub fn cell_dir(out: &Path, method: &str, scenario: &Scenario) -> PathBuf {
+/// The folder of a training of `method` in a run folder: `<N>x<M>` per
+/// cell, `<N>x<first>-<last>` for a fly mix.
+pub fn cell_dir(out: &Path, method: &str, scenario: &Scenario, fly_mix: &[usize]) -> PathBuf {
+    let flies = match fly_mix {
+        [] | [_] => scenario.flies().to_string(),
+        [first, .., last] => format!("{first}-{last}"),
+    };
     out.join("models")
         .join(method)
-        .join(format!("{}x{}", scenario.spiders(), scenario.flies()))
+        .join(format!("{}x{flies}", scenario.spiders()))
 }
 
 /// Trains every learned method on every cell of `experiment` (cells side by
@@ -130,16 +152,13 @@ pub fn train_learned(
     if let Some(models) = &config.training.models {
         for &i in &learned {
             let name = &config.methods[i];
-            let dir = [models.join("models").join(name), models.join(name)]
-                .into_iter()
-                .find(|d| d.is_dir())
-                .ok_or_else(|| {
-                    MethodError::Other(format!(
-                        "`training.models`: neither {0}/models/{name} nor {0}/{name} exists",
-                        models.display()
-                    ))
-                })?;
-            let method = MappoMethod::load(name, &[dir], config.training.sampling)?;
+            let learner = Learner::from_name(name).expect("a learned method's name");
+            let method = LearnedMethod::load(
+                name,
+                learner,
+                std::slice::from_ref(models),
+                config.training.sampling,
+            )?;
             for scenario in &experiment.scenarios {
                 method.policy(scenario)?;
             }
@@ -147,35 +166,16 @@ pub fn train_learned(
         }
         return Ok(Vec::new());
     }
-    let mappo = config
-        .params
-        .mappo
-        .clone()
-        .check()
-        .map_err(|e| ConfigError::Invalid {
-            key: "params.mappo",
-            why: e.to_string(),
-        })?;
-    let mut jobs: Vec<(String, Scenario)> = Vec::new();
-    for &i in &learned {
-        for &scenario in &experiment.scenarios {
-            jobs.push((config.methods[i].clone(), scenario));
-        }
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(config.threads)
-        .build()
-        .map_err(|e| ConfigError::Invalid {
-            key: "threads",
-            why: e.to_string(),
-        })?;
+    let jobs = jobs(experiment, &learned)?;
+    let pool = crate::runner::pool(config.threads)?;
     let trainings = pool.install(|| {
         jobs.par_iter()
             .enumerate()
-            .map(|(index, (method, scenario))| {
-                let dir = cell_dir(&config.out, method, scenario);
+            .map(|(index, (method, scenario, fly_mix))| {
+                let dir = cell_dir(&config.out, method, scenario, fly_mix);
+                let learner = Learner::from_name(method).expect("a learned method's name");
                 let spec = TrainSpec {
-                    learner: LearnerConfig::Mappo(mappo.clone()),
+                    learner: learner_config(learner, &config.params, fly_mix)?,
                     scenario: *scenario,
                     seed: config.training.seed,
                 };
@@ -191,6 +191,7 @@ pub fn train_learned(
                 Ok(CellTraining {
                     method: method.clone(),
                     scenario: *scenario,
+                    fly_mix: fly_mix.clone(),
                     dir,
                     trained,
                 })
@@ -199,15 +200,12 @@ pub fn train_learned(
     })?;
     for &i in &learned {
         let name = &config.methods[i];
-        let models: Vec<(PathBuf, MappoModel)> = trainings
+        let models = trainings
             .iter()
             .filter(|t| t.method == *name)
-            .map(|t| {
-                let TrainedModel::Mappo(model) = &t.trained.model;
-                (t.dir.clone(), model.clone())
-            })
+            .map(|t| (t.dir.clone(), t.trained.model.clone()))
             .collect();
-        experiment.methods[i] = Box::new(MappoMethod::from_models(
+        experiment.methods[i] = Box::new(LearnedMethod::from_models(
             name,
             models,
             config.training.sampling,
@@ -215,4 +213,81 @@ pub fn train_learned(
     }
     experiment.trainings = trainings.clone();
     Ok(trainings)
+}
+
+/// Every training the grid needs: per learned method, a cell's or a spider
+/// count's, in configuration order.
+fn jobs(
+    experiment: &Experiment,
+    learned: &[usize],
+) -> Result<Vec<(String, Scenario, Vec<usize>)>, ConfigError> {
+    let config = &experiment.config;
+    let mut jobs = Vec::new();
+    for &i in learned {
+        let method = &config.methods[i];
+        match config.training.layout {
+            Layout::PerCell => {
+                for &scenario in &experiment.scenarios {
+                    jobs.push((method.clone(), scenario, vec![scenario.flies()]));
+                }
+            }
+            Layout::PerSpiderCount => {
+                let most = config.flies.iter().copied().max().unwrap_or(1);
+                for &n in &config.spiders {
+                    let scenario = Scenario::new(experiment.rules, n, most).map_err(|source| {
+                        ConfigError::Env {
+                            key: "flies",
+                            source,
+                        }
+                    })?;
+                    jobs.push((method.clone(), scenario, config.flies.clone()));
+                }
+            }
+        }
+    }
+    Ok(jobs)
+}
+
+/// The checked configuration of `learner` from `params`, training on
+/// `fly_mix` when it holds more than one count.
+pub(crate) fn learner_config(
+    learner: Learner,
+    params: &MethodParams,
+    fly_mix: &[usize],
+) -> Result<LearnerConfig, ConfigError> {
+    let mix = if fly_mix.len() > 1 {
+        fly_mix.to_vec()
+    } else {
+        Vec::new()
+    };
+    match learner {
+        Learner::Mappo => {
+            let mut config = params.mappo.clone();
+            config.fly_mix = mix;
+            config
+                .check()
+                .map(LearnerConfig::Mappo)
+                .map_err(|e| ConfigError::Invalid {
+                    key: "params.mappo",
+                    why: e.to_string(),
+                })
+        }
+        Learner::Dqn => {
+            if !mix.is_empty() {
+                return Err(ConfigError::Invalid {
+                    key: "training.layout",
+                    why: "dqn does not train on a mix of fly counts yet: use \"per-cell\"".into(),
+                });
+            }
+            params
+                .dqn
+                .clone()
+                .check()
+                .map(LearnerConfig::Dqn)
+                .map_err(|e| ConfigError::Invalid {
+                    key: "params.dqn",
+                    why: e.to_string(),
+                })
+        }
+    }
 }

@@ -30,8 +30,10 @@ pub use config::{ConfigError, Experiment, ExperimentConfig, OptimumConfig};
 pub use eval::{
     CellResult, EpisodeResult, Summary, episode_rngs, episode_seed, evaluate, run_episode,
 };
-pub use learned::{MappoMethod, model_folders};
-pub use learners::{CellTraining, LEARNED, LearnersError, TrainingConfig, cell_dir, train_learned};
+pub use learned::{LearnedMethod, LearnedModel, Learner, model_folders};
+pub use learners::{
+    CellTraining, LEARNED, Layout, LearnersError, TrainingConfig, cell_dir, train_learned,
+};
 pub use method::{BUILTIN, Method, MethodError, MethodParams, builtin};
 pub use output::{OutputError, RunFiles, write_run};
 pub use report::{Gap, PairedDiff, ResultsFile, csv, gaps, markdown, paired_lengths};
@@ -39,5 +41,5 @@ pub use runner::{CellOutcome, Optimum, Progress, RunResults, Silent, rules_label
 pub use stats::{Estimate, Z95};
 pub use training::{
     CURVE_FILE, LearnerConfig, MODEL_DIR, TRAIN_FILE, TrainError, TrainProgress, TrainSpec,
-    Trained, TrainedModel, read_curve, train_cell, write_curve,
+    Trained, read_curve, train_cell, write_curve,
 };

@@ -6,6 +6,7 @@ use std::sync::Mutex;
 use pursuit_exact::{ExactConfig, OptimalPolicy, solve};
 use pursuit_heuristics::Heuristic;
 use pursuit_learn::MappoConfig;
+use pursuit_learn::dqn::DqnConfig;
 use pursuit_rollout::{Rollout, RolloutConfig, Search, ValidRolloutConfig};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -81,6 +82,8 @@ pub struct MethodParams {
     pub exact: ExactConfig,
     /// MAPPO's hyper-parameters for `mappo` (`[params.mappo]`).
     pub mappo: MappoConfig,
+    /// DQN's hyper-parameters for `dqn` (`[params.dqn]`).
+    pub dqn: DqnConfig,
 }
 
 /// A built-in method by name, with its parameters from `params`.

@@ -234,17 +234,22 @@ fn training(md: &mut String, experiment: &Experiment) {
     if experiment.trainings.is_empty() {
         return;
     }
+    let layout = match experiment.config.training.layout {
+        crate::Layout::PerCell => "One model per cell",
+        crate::Layout::PerSpiderCount => {
+            "One model per spider count, trained on a mix of the grid's fly counts"
+        }
+    };
     let _ = writeln!(
         md,
-        "## Training
-
-One model per cell, seed {}; each cell's training folder (model,          `curve.csv`, `train.toml`) is under `models/`. *Reused*: found finished in the run          folder and loaded instead of trained.
-",
+        "## Training\n\n{layout}, seed {}; each training folder (model, `curve.csv`, \
+         `train.toml`) is under `models/`. *Reused*: found finished in the run folder and \
+         loaded instead of trained.\n",
         experiment.config.training.seed
     );
     let _ = writeln!(
         md,
-        "| method | cell | steps | training time | steps/s | last 100 training episodes: mean length | reused |"
+        "| method | spiders × flies trained on | steps | training time | steps/s | last 100 training episodes: mean length | reused |"
     );
     let _ = writeln!(md, "|---|---|---|---|---|---|---|");
     for t in &experiment.trainings {
@@ -255,7 +260,10 @@ One model per cell, seed {}; each cell's training folder (model,          `curve
             "| {} | {}×{} | {steps} | {:.0} s | {:.0} | {} | {} |",
             t.method,
             t.scenario.spiders(),
-            t.scenario.flies(),
+            match t.fly_mix.as_slice() {
+                [first, .., last] => format!("{first}–{last}"),
+                _ => t.scenario.flies().to_string(),
+            },
             t.trained.wall_seconds,
             steps as f64 / t.trained.wall_seconds.max(1e-9),
             last.and_then(|p| p.mean_length)
@@ -271,9 +279,7 @@ One model per cell, seed {}; each cell's training folder (model,          `curve
         .sum();
     let _ = writeln!(
         md,
-        "
-Training time of this run, summed over cells: {total:.0} s.
-"
+        "\nTraining time of this run, summed over trainings: {total:.0} s.\n"
     );
 }
 

@@ -96,16 +96,21 @@ pub(crate) fn label_of(file: &pursuit_env::RulesFile) -> String {
     }
 }
 
-/// Evaluates every method on every cell.
-pub fn run(experiment: &Experiment, progress: &dyn Progress) -> Result<RunResults, ConfigError> {
-    let config = &experiment.config;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(config.threads)
+/// A pool of `threads` workers (0: one per core), or why it cannot be made.
+pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool, ConfigError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
         .build()
         .map_err(|e| ConfigError::Invalid {
             key: "threads",
             why: e.to_string(),
-        })?;
+        })
+}
+
+/// Evaluates every method on every cell.
+pub fn run(experiment: &Experiment, progress: &dyn Progress) -> Result<RunResults, ConfigError> {
+    let config = &experiment.config;
+    let pool = pool(config.threads)?;
     let label = rules_label(experiment);
     let tasks: Vec<(usize, Scenario)> = (0..experiment.methods.len())
         .flat_map(|m| experiment.scenarios.iter().map(move |&s| (m, s)))

@@ -6,7 +6,7 @@
 //! - `train.toml`: what was trained (learner and its configuration, cell,
 //!   rules, seed); two trainings with equal descriptions give equal models;
 //! - `model/`: the model folder (`model.bpk`, `model.toml`) that
-//!   [`MappoMethod`](crate::MappoMethod) and `cargo xtask eval --model` load;
+//!   [`LearnedMethod`](crate::LearnedMethod) and `cargo xtask eval --model` load;
 //! - `curve.csv`: one row per update (environment steps, mean episode
 //!   reward and length, capture rate, losses, entropy, timing);
 //! - `timing.json`: the wall time and where it went.
@@ -16,32 +16,31 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use pursuit_env::{RulesFile, Scenario};
-use pursuit_learn::mappo::{self, MappoConfig, MappoModel, ValidMappoConfig};
+use pursuit_learn::dqn::{self, DqnConfig, ValidDqnConfig};
+use pursuit_learn::mappo::{self, MappoConfig, ValidMappoConfig};
 use pursuit_learn::{CurvePoint, LearnError, Timing};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
+
+use crate::learned::{LearnedModel, Learner};
 
 /// What to train on a cell.
 #[derive(Clone, Debug, PartialEq)]
 pub enum LearnerConfig {
     /// MAPPO with this configuration.
     Mappo(ValidMappoConfig),
+    /// Independent DQN with this configuration.
+    Dqn(ValidDqnConfig),
 }
 
 impl LearnerConfig {
-    /// The learner's name on the command line and in tables.
-    pub fn algorithm(&self) -> &'static str {
+    /// The learner.
+    pub fn learner(&self) -> Learner {
         match self {
-            LearnerConfig::Mappo(_) => "mappo",
+            LearnerConfig::Mappo(_) => Learner::Mappo,
+            LearnerConfig::Dqn(_) => Learner::Dqn,
         }
     }
-}
-
-/// A trained model of any learner.
-#[derive(Clone, Debug)]
-pub enum TrainedModel {
-    /// A MAPPO model.
-    Mappo(MappoModel),
 }
 
 /// One training: a learner on a cell with a seed.
@@ -67,19 +66,25 @@ struct TrainFile {
     rules: RulesFile,
     #[serde(skip_serializing_if = "Option::is_none")]
     mappo: Option<MappoConfig>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    dqn: Option<DqnConfig>,
 }
 
 impl TrainSpec {
     /// The description written to `train.toml`.
     pub fn to_toml(&self) -> String {
-        let LearnerConfig::Mappo(config) = &self.learner;
+        let (mappo, dqn) = match &self.learner {
+            LearnerConfig::Mappo(config) => (Some(config.get().clone()), None),
+            LearnerConfig::Dqn(config) => (None, Some(config.get().clone())),
+        };
         let file = TrainFile {
-            algorithm: self.learner.algorithm().into(),
+            algorithm: self.learner.learner().name().into(),
             spiders: self.scenario.spiders(),
             flies: self.scenario.flies(),
             seed: self.seed,
             rules: RulesFile::from(*self.scenario.rules()),
-            mappo: Some(config.get().clone()),
+            mappo,
+            dqn,
         };
         toml::to_string(&file).expect("training descriptions serialise")
     }
@@ -97,7 +102,7 @@ pub trait TrainProgress: Sync {
 #[derive(Clone, Debug)]
 pub struct Trained {
     /// The model.
-    pub model: TrainedModel,
+    pub model: LearnedModel,
     /// Its learning curve, one point per update.
     pub curve: Vec<CurvePoint>,
     /// Wall time of the training in seconds (of the original run when reused).
@@ -169,10 +174,19 @@ pub fn train_cell(
         fs::remove_file(&train_path).map_err(|source| io(&train_path, source))?;
     }
     let start = Instant::now();
-    let LearnerConfig::Mappo(config) = &spec.learner;
-    let (model, curve) = mappo::train(config, spec.scenario, spec.seed, progress)?;
+    let (model, curve) = match &spec.learner {
+        LearnerConfig::Mappo(config) => {
+            let (model, curve) = mappo::train(config, spec.scenario, spec.seed, progress)?;
+            model.save(dir.join(MODEL_DIR))?;
+            (LearnedModel::Mappo(model), curve)
+        }
+        LearnerConfig::Dqn(config) => {
+            let (model, curve) = dqn::train(config, spec.scenario, spec.seed, progress)?;
+            model.save(dir.join(MODEL_DIR))?;
+            (LearnedModel::Dqn(model), curve)
+        }
+    };
     let wall_seconds = start.elapsed().as_secs_f64();
-    model.save(dir.join(MODEL_DIR))?;
     write_curve(&dir.join(CURVE_FILE), &curve)?;
     let timing = TimingFile {
         wall_seconds,
@@ -186,7 +200,7 @@ pub fn train_cell(
     .map_err(|source| io(&timing_path, source))?;
     fs::write(&train_path, description).map_err(|source| io(&train_path, source))?;
     Ok(Trained {
-        model: TrainedModel::Mappo(model),
+        model,
         curve,
         wall_seconds,
         reused: false,
@@ -216,10 +230,9 @@ fn reuse(dir: &Path, spec: &TrainSpec, description: &str) -> Result<Option<Train
             })
         })?;
     let curve = read_curve(&dir.join(CURVE_FILE))?;
-    let LearnerConfig::Mappo(_) = &spec.learner;
-    let model = MappoModel::load(dir.join(MODEL_DIR))?;
+    let model = LearnedModel::load(spec.learner.learner(), &dir.join(MODEL_DIR))?;
     Ok(Some(Trained {
-        model: TrainedModel::Mappo(model),
+        model,
         curve,
         wall_seconds: timing.wall_seconds,
         reused: true,

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 
 use pursuit_env::{Preset, RulesFile, Scenario};
 use pursuit_experiments::{
-    AblationConfig, LearnerConfig, MappoMethod, Method, MethodError, Progress, TrainProgress,
-    TrainSpec, read_curve, run_ablation, train_cell, write_ablation,
+    AblationConfig, LearnedMethod, Learner, LearnerConfig, Method, MethodError, Progress,
+    TrainProgress, TrainSpec, read_curve, run_ablation, train_cell, write_ablation,
 };
 use pursuit_learn::mappo::{MappoConfig, Sampling};
 
@@ -66,7 +66,13 @@ fn a_training_folder_is_reused_and_serves_only_its_shape() {
     assert!(!train_cell(&dir, &other, &mut |_| {}).unwrap().reused);
 
     // The training folder (above model/) is enough to find the model.
-    let method = MappoMethod::load("mappo", std::slice::from_ref(&dir), Sampling::Greedy).unwrap();
+    let method = LearnedMethod::load(
+        "mappo",
+        Learner::Mappo,
+        std::slice::from_ref(&dir),
+        Sampling::Greedy,
+    )
+    .unwrap();
     assert!(method.policy(&scenario).is_ok());
     let fewer = Scenario::new(small_rules().resolve(), 2, 1).unwrap();
     assert!(
@@ -84,14 +90,24 @@ fn a_training_folder_is_reused_and_serves_only_its_shape() {
 #[test]
 fn missing_model_paths_are_errors_naming_the_path() {
     let dir = temp("no-model");
-    let err = MappoMethod::load("mappo", std::slice::from_ref(&dir), Sampling::Greedy)
-        .err()
-        .expect("no model there");
+    let err = LearnedMethod::load(
+        "mappo",
+        Learner::Mappo,
+        std::slice::from_ref(&dir),
+        Sampling::Greedy,
+    )
+    .err()
+    .expect("no model there");
     assert!(err.to_string().contains("does not exist"), "{err}");
     std::fs::create_dir_all(&dir).unwrap();
-    let err = MappoMethod::load("mappo", std::slice::from_ref(&dir), Sampling::Greedy)
-        .err()
-        .expect("an empty folder");
+    let err = LearnedMethod::load(
+        "mappo",
+        Learner::Mappo,
+        std::slice::from_ref(&dir),
+        Sampling::Greedy,
+    )
+    .err()
+    .expect("an empty folder");
     assert!(err.to_string().contains("no model folder"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -243,5 +259,40 @@ fn the_grid_trains_learned_methods_per_cell_and_resumes() {
         r.cells.iter().map(|c| c.result.mean_length).collect()
     };
     assert_eq!(lengths(&reloaded), lengths(&results));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn per_spider_count_trains_one_model_per_spider_count_for_every_fly_count() {
+    let dir = temp("per-n");
+    let config = pursuit_experiments::ExperimentConfig {
+        rules: small_rules(),
+        spiders: vec![1, 2],
+        flies: vec![1, 2, 3],
+        methods: vec!["mappo".into()],
+        reference: "mappo".into(),
+        episodes: 5,
+        out: dir.clone(),
+        params: pursuit_experiments::MethodParams {
+            mappo: tiny_mappo(),
+            ..Default::default()
+        },
+        training: pursuit_experiments::TrainingConfig {
+            layout: pursuit_experiments::Layout::PerSpiderCount,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let mut experiment = config.validate().unwrap();
+    let trainings =
+        pursuit_experiments::train_learned(&mut experiment, &Count(Default::default())).unwrap();
+    let shapes: Vec<_> = trainings
+        .iter()
+        .map(|t| (t.scenario.spiders(), t.fly_mix.clone()))
+        .collect();
+    assert_eq!(shapes, [(1, vec![1, 2, 3]), (2, vec![1, 2, 3])]);
+    assert!(dir.join("models/mappo/2x1-3/model/model.toml").is_file());
+    let results = pursuit_experiments::run(&experiment, &pursuit_experiments::Silent).unwrap();
+    assert_eq!(results.cells.len(), 6);
     std::fs::remove_dir_all(&dir).unwrap();
 }

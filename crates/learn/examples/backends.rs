@@ -1,16 +1,18 @@
 //! Trains the same fixed small budget on every backend and reports
 //! environment steps per second for each (wall clock and, on Linux, this
-//! thread's CPU time, which is steadier on a shared machine).
+//! thread's CPU time, which is steadier on a shared machine), for MAPPO or
+//! DQN.
 //!
 //! ```text
-//! cargo run --release -p pursuit-learn --example backends -- [steps=40960] [spiders=4] [flies=10]
+//! cargo run --release -p pursuit-learn --example backends -- [steps=40960] [spiders=4] [flies=10] [backend=ndarray|flex] [method=mappo|dqn]
 //! ```
 
 use std::time::Instant;
 
 use pursuit_env::Scenario;
-use pursuit_learn::Backend;
+use pursuit_learn::dqn::{self, DqnConfig};
 use pursuit_learn::mappo::{self, MappoConfig};
+use pursuit_learn::{Backend, CurvePoint, LearnError};
 
 /// This thread's CPU time in seconds (`/proc/thread-self/schedstat`), if readable.
 fn cpu_seconds() -> Option<f64> {
@@ -23,27 +25,51 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut steps = 40_960u64;
     let mut spiders = 4;
     let mut flies = 10;
+    let mut method = String::from("mappo");
     for arg in std::env::args().skip(1) {
         let (key, value) = arg.split_once('=').ok_or("arguments are key=value")?;
         match key {
             "steps" => steps = value.parse()?,
             "spiders" => spiders = value.parse()?,
             "flies" => flies = value.parse()?,
+            "method" => method = value.to_string(),
             _ => return Err(format!("unknown argument {key}").into()),
         }
     }
+    if method != "mappo" && method != "dqn" {
+        return Err(format!("method is mappo or dqn, not {method}").into());
+    }
     let scenario = Scenario::paper(spiders, flies)?;
-    println!("{spiders} spiders x {flies} flies, {steps} steps, paper hyper-parameters");
+    println!(
+        "{method}: {spiders} spiders x {flies} flies, {steps} steps, default hyper-parameters"
+    );
     for backend in Backend::ALL {
-        let config = MappoConfig {
-            backend,
-            total_steps: steps,
-            patience: 0,
-            ..MappoConfig::default()
-        }
-        .check()?;
+        let train = |scenario| -> Result<Vec<CurvePoint>, LearnError> {
+            Ok(match method.as_str() {
+                "dqn" => {
+                    let config = DqnConfig {
+                        backend,
+                        total_steps: steps,
+                        patience: 0,
+                        ..DqnConfig::default()
+                    }
+                    .check()?;
+                    dqn::train(&config, scenario, 1, &mut |_| {})?.1
+                }
+                _ => {
+                    let config = MappoConfig {
+                        backend,
+                        total_steps: steps,
+                        patience: 0,
+                        ..MappoConfig::default()
+                    }
+                    .check()?;
+                    mappo::train(&config, scenario, 1, &mut |_| {})?.1
+                }
+            })
+        };
         let (wall, cpu) = (Instant::now(), cpu_seconds());
-        let (_, curve) = mappo::train(&config, scenario, 1, &mut |_| {})?;
+        let curve = train(scenario)?;
         let wall = wall.elapsed().as_secs_f64();
         let cpu = cpu.and_then(|start| Some(cpu_seconds()? - start));
         let last = curve.last().expect("at least one update");

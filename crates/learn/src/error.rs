@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use pursuit_env::EnvError;
 use thiserror::Error;
 
+use crate::dqn::DqnParamsError;
 use crate::mappo::MappoParamsError;
 
 /// Everything that can go wrong when training, saving, loading or serving a
@@ -14,6 +15,9 @@ pub enum LearnError {
     /// The configuration was rejected; the message names the key.
     #[error(transparent)]
     Params(#[from] MappoParamsError),
+    /// A DQN configuration was rejected; the message names the key.
+    #[error(transparent)]
+    DqnParams(#[from] DqnParamsError),
     /// The environment rejected a scenario, an observation setting or a step.
     #[error(transparent)]
     Env(#[from] EnvError),

@@ -1,6 +1,6 @@
-//! Learned Spiders-and-Flies policies (SPEC section 6): MAPPO, with the
-//! shared machinery a DQN learner will reuse, on the Burn deep-learning
-//! framework.
+//! Learned Spiders-and-Flies policies (SPEC section 6) on the Burn
+//! deep-learning framework: MAPPO ([`mappo`]) and independent DQN learners
+//! ([`dqn`]), built from shared machinery ([`common`]).
 //!
 //! A key design decision of this crate is that Burn sees only a few large
 //! tensor operations: `E` environments × `N` spiders go through the actors
@@ -27,7 +27,7 @@
 //! Speed notes: the `flex` backend trains about 1.6 times faster than
 //! `ndarray` here (see the `backends` example); and training starts by
 //! raising glibc's heap-trim threshold (`keep_freed_memory` in
-//! [`mappo::algorithm`]), without which a quarter of a run went to page
+//! [`common::backend`]), without which a quarter of a run went to page
 //! faults on memory the allocator had returned to the kernel.
 //!
 //! ```no_run
@@ -43,6 +43,7 @@
 //! ```
 
 pub mod common;
+pub mod dqn;
 mod error;
 pub mod mappo;
 

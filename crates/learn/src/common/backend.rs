@@ -42,3 +42,19 @@ impl Backend {
         }
     }
 }
+
+/// Asks the system allocator to keep freed memory for reuse.
+///
+/// An update allocates and frees tensors of a few hundred kilobytes
+/// thousands of times per second. glibc's `malloc` returns the top of its
+/// heap to the kernel whenever more than twice its mmap threshold is free
+/// (initially 128 KiB), and every page it gave back faults in again on the
+/// next allocation: a quarter of a training run's time went to the kernel.
+/// glibc raises both thresholds when a block it mapped is freed (its
+/// documented dynamic threshold), so one 16 MiB allocation, freed untouched,
+/// lets the process keep up to 32 MiB of freed heap. Other allocators
+/// simply see a large allocation come and go.
+pub(crate) fn keep_freed_memory() {
+    let block = vec![0u8; 16 << 20];
+    drop(std::hint::black_box(block));
+}

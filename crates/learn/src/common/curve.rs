@@ -56,23 +56,42 @@ impl CurvePoint {
 }
 
 /// The most recent finished episodes, the window the curve's means use.
+///
+/// Episodes are kept per fly count, up to [`EpisodeWindow::CAPACITY`] of
+/// each, and every mean is the mean over fly counts of each count's mean.
+/// With one fly count this is the plain mean of the last 100 episodes; under
+/// a fly mix it keeps the share of each count fixed, so that the curve (and
+/// early stopping) does not follow which counts happened to finish lately:
+/// a 10-fly episode earns about ten times the reward of a 1-fly one.
 #[derive(Clone, Debug, Default)]
 pub struct EpisodeWindow {
-    recent: VecDeque<EpisodeStats>,
+    /// `(flies, most recent episodes with that many flies)`, by fly count.
+    strata: Vec<(usize, VecDeque<EpisodeStats>)>,
     total: u64,
 }
 
 impl EpisodeWindow {
-    /// Episodes in the window (as Stable-Baselines' `ep_rew_mean`).
+    /// Episodes kept per fly count (as Stable-Baselines' `ep_rew_mean`).
     pub const CAPACITY: usize = 100;
 
     /// Adds finished episodes.
     pub fn extend(&mut self, finished: &[EpisodeStats]) {
         for &episode in finished {
-            if self.recent.len() == Self::CAPACITY {
-                self.recent.pop_front();
+            let at = match self
+                .strata
+                .binary_search_by_key(&episode.flies, |(flies, _)| *flies)
+            {
+                Ok(at) => at,
+                Err(at) => {
+                    self.strata.insert(at, (episode.flies, VecDeque::new()));
+                    at
+                }
+            };
+            let recent = &mut self.strata[at].1;
+            if recent.len() == Self::CAPACITY {
+                recent.pop_front();
             }
-            self.recent.push_back(episode);
+            recent.push_back(episode);
             self.total += 1;
         }
     }
@@ -83,8 +102,11 @@ impl EpisodeWindow {
     }
 
     fn mean(&self, f: impl Fn(&EpisodeStats) -> f32) -> Option<f32> {
-        (!self.recent.is_empty())
-            .then(|| self.recent.iter().map(f).sum::<f32>() / self.recent.len() as f32)
+        let means = self
+            .strata
+            .iter()
+            .map(|(_, recent)| recent.iter().map(&f).sum::<f32>() / recent.len() as f32);
+        (!self.strata.is_empty()).then(|| means.sum::<f32>() / self.strata.len() as f32)
     }
 
     /// Mean team reward.
@@ -144,6 +166,32 @@ impl EarlyStopping {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn episode(reward: f32, flies: usize) -> EpisodeStats {
+        EpisodeStats {
+            reward,
+            length: 1,
+            terminated: true,
+            flies,
+        }
+    }
+
+    #[test]
+    fn the_window_averages_fly_counts_equally() {
+        let mut window = EpisodeWindow::default();
+        assert_eq!(window.mean_reward(), None);
+        window.extend(&[episode(1.0, 1), episode(3.0, 1)]);
+        assert_eq!(window.mean_reward(), Some(2.0));
+        // Three 10-fly episodes weigh as much as the two 1-fly ones.
+        window.extend(&[episode(10.0, 10), episode(20.0, 10), episode(30.0, 10)]);
+        assert_eq!(window.mean_reward(), Some(11.0));
+        assert_eq!(window.total(), 5);
+        let many: Vec<_> = (0..150).map(|i| episode(i as f32, 1)).collect();
+        let mut one = EpisodeWindow::default();
+        one.extend(&many);
+        // The last 100 of one count: 50..150.
+        assert_eq!(one.mean_reward(), Some(99.5));
+    }
 
     #[test]
     fn stops_after_patience_without_improvement() {

@@ -1,12 +1,16 @@
 //! Pieces every learner shares: backends, networks, vectorised
-//! environments, the rollout buffer, GAE, gradient clipping, seeds and
+//! environments, the rollout buffer (MAPPO) and the replay buffer (DQN),
+//! GAE, gradient clipping, seeds, observation switches, model folders and
 //! learning curves.
 
 pub mod backend;
 pub mod buffer;
 pub mod clip;
 pub mod curve;
+pub mod folder;
 pub mod gae;
 pub mod network;
+pub mod obs;
+pub mod replay;
 pub mod seed;
 pub mod vec_env;

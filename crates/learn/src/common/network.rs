@@ -274,6 +274,70 @@ impl SlotEncoder {
     }
 }
 
+/// A bank of networks that read observations with fly slots: an optional
+/// [`SlotEncoder`] followed by a perceptron. MAPPO's actors and DQN's
+/// Q-networks are both this shape.
+#[derive(Module, Debug)]
+pub struct SlotMlp {
+    /// The per-fly-slot encoder, if configured.
+    pub slots: Option<SlotEncoder>,
+    /// Encoded observation → outputs (logits or action values).
+    pub mlp: MlpBank,
+}
+
+impl SlotMlp {
+    /// A bank initialised from `rng`: the encoder first (if any), then the
+    /// perceptron with `output_gain` in its last layer. `shape.input` must
+    /// be the encoder's output width when `slots` is set.
+    pub fn init(
+        slots: Option<(SlotLayout, usize)>,
+        shape: &BankShape,
+        output_gain: f32,
+        rng: &mut SimRng,
+        device: &Device,
+    ) -> SlotMlp {
+        SlotMlp {
+            slots: slots.map(|(layout, hidden)| {
+                SlotEncoder::init(shape.groups, layout, hidden, shape.activation, rng, device)
+            }),
+            mlp: MlpBank::init(shape, output_gain, rng, device),
+        }
+    }
+
+    /// A bank of zeros, to load saved weights into.
+    pub fn zeros(
+        slots: Option<(SlotLayout, usize)>,
+        shape: &BankShape,
+        device: &Device,
+    ) -> SlotMlp {
+        SlotMlp {
+            slots: slots.map(|(layout, hidden)| {
+                SlotEncoder::zeros(shape.groups, layout, hidden, shape.activation, device)
+            }),
+            mlp: MlpBank::zeros(shape, device),
+        }
+    }
+
+    /// `[G, R, observation] → [G, R, outputs]`.
+    pub fn forward(&self, mut obs: Tensor<3>) -> Tensor<3> {
+        if let Some(slots) = &self.slots {
+            obs = slots.forward(obs);
+        }
+        self.mlp.forward(obs)
+    }
+}
+
+/// The index of the largest value; ties go to the lowest index.
+pub fn argmax(values: &[f32]) -> usize {
+    let mut best = 0;
+    for (i, &v) in values.iter().enumerate() {
+        if v > values[best] {
+            best = i;
+        }
+    }
+    best
+}
+
 /// A `fan_in × fan_out` matrix (row-major) with orthonormal rows or columns,
 /// whichever are fewer, times `gain`: modified Gram–Schmidt on Gaussian
 /// vectors, the construction behind `torch.nn.init.orthogonal_`.

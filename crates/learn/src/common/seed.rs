@@ -17,6 +17,8 @@ pub enum Stream {
     Init = 3,
     /// Minibatch shuffling.
     Shuffle = 4,
+    /// Replay-buffer sampling (DQN).
+    Replay = 5,
 }
 
 /// SplitMix64's finaliser: a bijective mix of 64 bits (the workspace's one

@@ -1,6 +1,11 @@
 //! `E` copies of one scenario stepped in lockstep, writing every observation
 //! into flat buffers laid out for one batched forward pass.
 //!
+//! Two modes share one step: MAPPO's ([`VecEnv::observe`], [`VecEnv::step`]:
+//! actor observations and global states) and the independent learners'
+//! ([`VecEnv::observe_local`], [`VecEnv::step_local`]: local observations
+//! only, SPEC section 5's view for DQN).
+//!
 //! Observations, allocations and rewards come from `pursuit-env` and
 //! `pursuit-reward`; this module only arranges them. Each copy resets itself
 //! when its episode ends (terminated or truncated), from a seed derived from
@@ -26,11 +31,18 @@ pub struct EpisodeStats {
     pub length: u32,
     /// Whether every fly was captured.
     pub terminated: bool,
+    /// Flies of the episode's scenario (they differ under a fly mix).
+    pub flies: usize,
 }
 
 /// One environment copy with its episode memory.
 #[derive(Clone, Debug)]
 struct Slot {
+    /// This copy's scenario: the run's, with this copy's fly count.
+    scenario: Scenario,
+    /// The encoder of this copy's scenario (every copy's has the same lengths).
+    observer: Observer,
+    report: StepReport,
     state: State,
     rng: SimRng,
     tracker: RewardTracker,
@@ -39,7 +51,8 @@ struct Slot {
     reward: f32,
 }
 
-/// `E` environments of one scenario; see the module documentation.
+/// `E` environments of one scenario (optionally with a fly count per copy);
+/// see the module documentation.
 #[derive(Clone, Debug)]
 pub struct VecEnv {
     scenario: Scenario,
@@ -47,7 +60,6 @@ pub struct VecEnv {
     reward: RewardConfig,
     rule: AllocationRule,
     allocator: Allocator,
-    report: StepReport,
     rewards: Vec<f32>,
     copies: Vec<Slot>,
     seed: u64,
@@ -62,25 +74,55 @@ impl VecEnv {
         envs: usize,
         seed: u64,
     ) -> Result<VecEnv, LearnError> {
+        VecEnv::with_fly_counts(scenario, &[], obs, reward, envs, seed)
+    }
+
+    /// `envs` copies of `scenario` where copy `e` has `fly_counts[e % len]`
+    /// flies (all of them `scenario`'s count when `fly_counts` is empty),
+    /// so that one learner trains on a mix of fly counts. The observation's
+    /// fly slots (`obs.max_flies`, else `scenario`'s count) must hold the
+    /// largest count.
+    pub fn with_fly_counts(
+        scenario: Scenario,
+        fly_counts: &[usize],
+        obs: ObsConfig,
+        reward: RewardConfig,
+        envs: usize,
+        seed: u64,
+    ) -> Result<VecEnv, LearnError> {
         let observer = Observer::new(scenario, obs)?;
         let n = scenario.spiders();
-        let slot = Slot {
-            state: State::random(&scenario, &mut SimRng::seed_from_u64(0)),
-            rng: SimRng::seed_from_u64(0),
-            tracker: RewardTracker::new(&scenario),
-            allocation: vec![None; n],
-            episodes: 0,
-            reward: 0.0,
-        };
+        let mut copies = Vec::with_capacity(envs);
+        for e in 0..envs {
+            let flies = match fly_counts {
+                [] => scenario.flies(),
+                counts => counts[e % counts.len()],
+            };
+            let copy = Scenario::new(*scenario.rules(), n, flies)?;
+            let obs = ObsConfig {
+                max_flies: Some(observer.max_flies()),
+                ..obs
+            };
+            copies.push(Slot {
+                scenario: copy,
+                observer: Observer::new(copy, obs)?,
+                report: StepReport::new(&copy),
+                state: State::random(&copy, &mut SimRng::seed_from_u64(0)),
+                rng: SimRng::seed_from_u64(0),
+                tracker: RewardTracker::new(&copy),
+                allocation: vec![None; n],
+                episodes: 0,
+                reward: 0.0,
+            });
+        }
         let mut venv = VecEnv {
             scenario,
             observer,
             reward,
             rule: reward.scheme.allocation(),
             allocator: Allocator::new(),
-            report: StepReport::new(&scenario),
             rewards: vec![0.0; n],
-            copies: vec![slot; envs],
+            copies,
             seed,
         };
         for e in 0..envs {
@@ -93,7 +135,7 @@ impl VecEnv {
         let copy = &mut self.copies[e];
         copy.rng = SimRng::seed_from_u64(episode_seed(self.seed, e, copy.episodes));
         copy.episodes += 1;
-        copy.state = State::random(&self.scenario, &mut copy.rng);
+        copy.state = State::random(&copy.scenario, &mut copy.rng);
         copy.tracker.reset(&copy.state);
         copy.reward = 0.0;
         self.allocator
@@ -129,18 +171,33 @@ impl VecEnv {
         for (e, copy) in self.copies.iter().enumerate() {
             for i in 0..self.scenario.spiders() {
                 let at = (i * envs + e) * a_len;
-                self.observer.write_agent(
+                copy.observer.write_agent(
                     &copy.state,
                     &copy.allocation,
                     i,
                     &mut actor[at..at + a_len],
                 );
             }
-            self.observer.write_global(
+            copy.observer.write_global(
                 &copy.state,
                 &copy.allocation,
                 &mut global[e * g_len..(e + 1) * g_len],
             );
+        }
+    }
+
+    /// Writes every local observation (`Observer::write_local`: own cell
+    /// and the flies, SPEC section 5's view for independent learners),
+    /// agent-major (`[N, E, local_len]`).
+    pub fn observe_local(&self, local: &mut [f32]) {
+        let len = self.observer.local_len();
+        let envs = self.copies.len();
+        for (e, copy) in self.copies.iter().enumerate() {
+            for i in 0..self.scenario.spiders() {
+                let at = (i * envs + e) * len;
+                copy.observer
+                    .write_local(&copy.state, i, &mut local[at..at + len]);
+            }
         }
     }
 
@@ -157,21 +214,59 @@ impl VecEnv {
         final_global: &mut [f32],
         finished: &mut Vec<EpisodeStats>,
     ) -> Result<(), LearnError> {
+        self.advance(
+            actions,
+            rewards,
+            status,
+            Final::Global(final_global),
+            finished,
+        )
+    }
+
+    /// [`VecEnv::step`] for independent learners: where an episode ended
+    /// (terminated or truncated), the local observations it ended in go to
+    /// `final_local` (agent-major, `[N, E, local_len]`, only the ended
+    /// copies' rows are written) before the copy resets.
+    pub fn step_local(
+        &mut self,
+        actions: &[Action],
+        rewards: &mut [f32],
+        status: &mut [Status],
+        final_local: &mut [f32],
+        finished: &mut Vec<EpisodeStats>,
+    ) -> Result<(), LearnError> {
+        self.advance(
+            actions,
+            rewards,
+            status,
+            Final::Local(final_local),
+            finished,
+        )
+    }
+
+    fn advance(
+        &mut self,
+        actions: &[Action],
+        rewards: &mut [f32],
+        status: &mut [Status],
+        mut last: Final<'_>,
+        finished: &mut Vec<EpisodeStats>,
+    ) -> Result<(), LearnError> {
         let n = self.scenario.spiders();
-        let g_len = self.observer.global_len();
-        for e in 0..self.copies.len() {
+        let envs = self.copies.len();
+        for e in 0..envs {
             let copy = &mut self.copies[e];
             let outcome = step(
-                &self.scenario,
+                &copy.scenario,
                 &mut copy.state,
                 &actions[e * n..(e + 1) * n],
                 &mut copy.rng,
-                &mut self.report,
+                &mut copy.report,
             )?;
             copy.tracker.reward(
                 &self.reward,
-                &self.scenario,
-                &self.report,
+                &copy.scenario,
+                &copy.report,
                 &copy.state,
                 &copy.allocation,
                 &mut self.rewards,
@@ -184,15 +279,28 @@ impl VecEnv {
                     reward: copy.reward,
                     length: copy.state.t,
                     terminated: outcome == Status::Terminated,
+                    flies: copy.scenario.flies(),
                 });
-                if outcome == Status::Truncated {
-                    self.allocator
-                        .allocate(&copy.state, self.rule, &mut copy.allocation);
-                    self.observer.write_global(
-                        &copy.state,
-                        &copy.allocation,
-                        &mut final_global[e * g_len..(e + 1) * g_len],
-                    );
+                match &mut last {
+                    Final::Global(out) if outcome == Status::Truncated => {
+                        let g_len = self.observer.global_len();
+                        self.allocator
+                            .allocate(&copy.state, self.rule, &mut copy.allocation);
+                        copy.observer.write_global(
+                            &copy.state,
+                            &copy.allocation,
+                            &mut out[e * g_len..(e + 1) * g_len],
+                        );
+                    }
+                    Final::Global(_) => {}
+                    Final::Local(out) => {
+                        let len = self.observer.local_len();
+                        for i in 0..n {
+                            let at = (i * envs + e) * len;
+                            copy.observer
+                                .write_local(&copy.state, i, &mut out[at..at + len]);
+                        }
+                    }
                 }
                 self.reset(e);
             } else {
@@ -202,4 +310,12 @@ impl VecEnv {
         }
         Ok(())
     }
+}
+
+/// Where [`VecEnv::advance`] writes the observations an episode ended in.
+enum Final<'a> {
+    /// Global states of truncated episodes, `[E, global_len]`.
+    Global(&'a mut [f32]),
+    /// Local observations of every ended episode, `[N, E, local_len]`.
+    Local(&'a mut [f32]),
 }

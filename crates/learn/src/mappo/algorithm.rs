@@ -13,6 +13,7 @@ use rand::Rng;
 use super::hyperparams::{Credit, ValidMappoConfig};
 use super::loss::{LossWeights, losses};
 use super::model::{MappoModel, MappoNet, ModelSpec, NetShape};
+use crate::common::backend::keep_freed_memory;
 use crate::common::buffer::{BufferShape, MinibatchData, RolloutBuffer};
 use crate::common::clip::clip_global_norm;
 use crate::common::curve::{CurvePoint, EarlyStopping, EpisodeWindow, Timing};
@@ -70,22 +71,6 @@ pub fn train(
     Ok((MappoModel { net, spec, shape }, curve))
 }
 
-/// Asks the system allocator to keep freed memory for reuse.
-///
-/// An update allocates and frees tensors of a few hundred kilobytes
-/// thousands of times per second. glibc's `malloc` returns the top of its
-/// heap to the kernel whenever more than twice its mmap threshold is free
-/// (initially 128 KiB), and every page it gave back faults in again on the
-/// next allocation: a quarter of a training run's time went to the kernel.
-/// glibc raises both thresholds when a block it mapped is freed (its
-/// documented dynamic threshold), so one 16 MiB allocation, freed untouched,
-/// lets the process keep up to 32 MiB of freed heap. Other allocators
-/// simply see a large allocation come and go.
-fn keep_freed_memory() {
-    let block = vec![0u8; 16 << 20];
-    drop(std::hint::black_box(block));
-}
-
 /// Mean losses of an update's last epoch: policy, value, entropy.
 type Diagnostics = [f32; 3];
 
@@ -123,8 +108,9 @@ impl<'a> Run<'a> {
         device: Device,
     ) -> Result<Run<'a>, LearnError> {
         let scenario = spec.scenario()?;
-        let venv = VecEnv::new(
+        let venv = VecEnv::with_fly_counts(
             scenario,
+            &spec.config.fly_mix,
             spec.config.obs.to_obs_config(),
             config.reward,
             config.envs,

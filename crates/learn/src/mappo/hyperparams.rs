@@ -3,13 +3,13 @@
 //! default) and [`MappoConfig::check`] turns it into the [`ValidMappoConfig`]
 //! that training accepts, so an invalid configuration never reaches the loop.
 
-use pursuit_env::ObsConfig;
 use pursuit_reward::RewardConfig;
 use serde::{Deserialize, Serialize};
 
 use super::errors::MappoParamsError;
 use crate::common::backend::Backend;
 use crate::common::network::Activation;
+pub use crate::common::obs::ObsSwitches;
 
 /// One actor per spider or one for all.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -36,44 +36,6 @@ pub enum Credit {
     /// `V(s)` estimates the team return (the sum over spiders); every spider
     /// follows the team's advantage.
     Team,
-}
-
-/// The observation switches of SPEC section 5 (`pursuit_env::ObsConfig`)
-/// with this learner's defaults: the parity and blocked bits on, because the
-/// parity trap (docs/DECISIONS.md) is what a network fed coordinates finds
-/// hardest. A table of its own so that `[obs] parity = false` keeps the
-/// other switches at these defaults, not at `ObsConfig`'s.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ObsSwitches {
-    /// Fly slots; unset means the training scenario's fly count. A model
-    /// serves scenarios with up to this many flies.
-    pub max_flies: Option<usize>,
-    /// Per fly slot, the parity of the spider–fly distance.
-    pub parity: bool,
-    /// Per action, whether the move is blocked right now.
-    pub blocked: bool,
-}
-
-impl Default for ObsSwitches {
-    fn default() -> Self {
-        ObsSwitches {
-            max_flies: None,
-            parity: true,
-            blocked: true,
-        }
-    }
-}
-
-impl ObsSwitches {
-    /// The environment's form of the switches.
-    pub fn to_obs_config(self) -> ObsConfig {
-        ObsConfig {
-            max_flies: self.max_flies,
-            parity: self.parity,
-            blocked: self.blocked,
-        }
-    }
 }
 
 /// Every MAPPO setting; see the module documentation. Defaults are the
@@ -137,6 +99,13 @@ pub struct MappoConfig {
     pub normalize_advantages: bool,
     /// Observation switches (`[obs]`).
     pub obs: ObsSwitches,
+    /// Fly counts of the training environments: environment `e` has
+    /// `fly_mix[e % len]` flies, so that one model learns a whole range
+    /// (SPEC section 5's variable-object representation); empty: every
+    /// environment has the training scenario's count. The fly slots
+    /// (`obs.max_flies`) default to the largest count.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub fly_mix: Vec<usize>,
     /// Reward scheme and weights (`[reward] scheme = "hungarian"`, the
     /// paper's method; `"closest"`, `"baseline"`).
     pub reward: RewardConfig,
@@ -168,6 +137,7 @@ impl Default for MappoConfig {
             reward_scale: 0.1,
             normalize_advantages: true,
             obs: ObsSwitches::default(),
+            fly_mix: Vec::new(),
             reward: RewardConfig::default(),
         }
     }
@@ -301,6 +271,13 @@ impl MappoConfig {
             format!("{:?}", c.obs.max_flies),
             c.obs.max_flies != Some(0),
             "at least 1 (or unset)",
+        )?;
+        let most = c.fly_mix.iter().copied().max().unwrap_or(1);
+        require(
+            "fly_mix",
+            format!("{:?}", c.fly_mix),
+            c.fly_mix.iter().all(|&m| m >= 1) && c.obs.max_flies.is_none_or(|slots| most <= slots),
+            "a list of fly counts ≥ 1, none above `obs.max_flies`",
         )?;
         Ok(ValidMappoConfig(self))
     }

@@ -3,7 +3,7 @@
 //! training configuration and the scenario shape), so a model can be loaded
 //! without knowing how it was trained and refuses scenarios it cannot serve.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use burn::module::Module;
 use burn::tensor::{Device, Tensor};
@@ -11,35 +11,19 @@ use pursuit_env::{Observer, Rules, Scenario, SimRng};
 use serde::{Deserialize, Serialize};
 
 use super::hyperparams::{ActorSharing, Credit, MappoConfig};
-use crate::common::network::{BankShape, MlpBank, SlotEncoder, SlotLayout};
+use crate::common::folder::{self, Trained};
+use crate::common::network::{BankShape, MlpBank, SlotEncoder, SlotLayout, SlotMlp};
 use crate::error::LearnError;
 
-/// The weights file inside a model folder.
-pub const WEIGHTS_FILE: &str = "model.bpk";
-/// The description file inside a model folder.
-pub const SPEC_FILE: &str = "model.toml";
+pub use crate::common::folder::{SPEC_FILE, WEIGHTS_FILE};
 /// Version of the model-folder layout written by this crate.
 pub const FORMAT: u32 = 1;
 
 /// The actors: one bank of `N` networks (or of one shared network), each
-/// an optional fly-slot encoder followed by a perceptron.
-#[derive(Module, Debug)]
-pub struct ActorNet {
-    /// The per-fly-slot encoder, if configured (`fly_encoder`).
-    pub slots: Option<SlotEncoder>,
-    /// Encoded observation → action logits.
-    pub mlp: MlpBank,
-}
-
-impl ActorNet {
-    /// `[G, R, agent_len] → [G, R, actions]`.
-    pub fn forward(&self, mut obs: Tensor<3>) -> Tensor<3> {
-        if let Some(slots) = &self.slots {
-            obs = slots.forward(obs);
-        }
-        self.mlp.forward(obs)
-    }
-}
+/// an optional fly-slot encoder (`fly_encoder`) followed by a perceptron
+/// from the encoded observation to action logits,
+/// `[G, R, agent_len] → [G, R, actions]`.
+pub type ActorNet = SlotMlp;
 
 /// The actors and the centralised critic.
 #[derive(Module, Debug)]
@@ -80,28 +64,16 @@ impl MappoNet {
     /// Fresh networks initialised from `rng` (see [`MlpBank::init`]): the
     /// policy head starts near uniform (gain 0.01), the value head at gain 1.
     pub fn init(shape: &NetShape, rng: &mut SimRng, device: &Device) -> MappoNet {
-        let a = &shape.actor;
         MappoNet {
-            actor: ActorNet {
-                slots: shape.slots.map(|(layout, hidden)| {
-                    SlotEncoder::init(a.groups, layout, hidden, a.activation, rng, device)
-                }),
-                mlp: MlpBank::init(&shape.actor, 0.01, rng, device),
-            },
+            actor: SlotMlp::init(shape.slots, &shape.actor, 0.01, rng, device),
             critic: MlpBank::init(&shape.critic, 1.0, rng, device),
         }
     }
 
     /// Networks of zeros, to load weights into.
     pub fn zeros(shape: &NetShape, device: &Device) -> MappoNet {
-        let a = &shape.actor;
         MappoNet {
-            actor: ActorNet {
-                slots: shape.slots.map(|(layout, hidden)| {
-                    SlotEncoder::zeros(a.groups, layout, hidden, a.activation, device)
-                }),
-                mlp: MlpBank::zeros(&shape.actor, device),
-            },
+            actor: SlotMlp::zeros(shape.slots, &shape.actor, device),
             critic: MlpBank::zeros(&shape.critic, device),
         }
     }
@@ -150,7 +122,8 @@ pub struct ModelSpec {
 impl ModelSpec {
     /// The description of a model trained with `config` on `scenario`.
     pub fn new(config: &MappoConfig, scenario: &Scenario, seed: u64) -> ModelSpec {
-        let max_flies = config.obs.max_flies.unwrap_or(scenario.flies());
+        let most = config.fly_mix.iter().copied().max().unwrap_or(0);
+        let max_flies = config.obs.max_flies.unwrap_or(scenario.flies().max(most));
         let mut config = config.clone();
         config.obs.max_flies = Some(max_flies);
         ModelSpec {
@@ -236,49 +209,15 @@ impl ModelSpec {
     /// (collisions, capture, time limit) may differ: the actor's input means
     /// the same under them.
     pub fn check(&self, scenario: &Scenario) -> Result<(), LearnError> {
-        let (a, b) = (&self.rules, scenario.rules());
-        let why = if scenario.spiders() != self.spiders {
-            Some(format!(
-                "it has one actor input per spider for {} spiders, not {}",
-                self.spiders,
-                scenario.spiders()
-            ))
-        } else if scenario.flies() > self.max_flies {
-            Some(format!(
-                "{} flies exceed its {} fly slots (max_flies)",
-                scenario.flies(),
-                self.max_flies
-            ))
-        } else if (a.width, a.height) != (b.width, b.height) {
-            Some(format!(
-                "it learned a {}×{} grid, not {}×{}",
-                a.width, a.height, b.width, b.height
-            ))
-        } else if a.action_count() != b.action_count() {
-            Some(format!(
-                "it chooses among {} actions, these rules have {}",
-                a.action_count(),
-                b.action_count()
-            ))
-        } else {
-            None
+        let trained = Trained {
+            spiders: self.spiders,
+            flies: self.flies,
+            max_flies: self.max_flies,
+            rules: &self.rules,
+            per_spider: "actor input",
         };
-        match why {
-            None => Ok(()),
-            Some(why) => Err(LearnError::Incompatible {
-                trained: describe(self.spiders, self.flies, a),
-                requested: describe(scenario.spiders(), scenario.flies(), b),
-                why,
-            }),
-        }
+        folder::check_serves(trained, scenario)
     }
-}
-
-fn describe(spiders: usize, flies: usize, rules: &Rules) -> String {
-    format!(
-        "{spiders} spiders × {flies} flies on {}×{}",
-        rules.width, rules.height
-    )
 }
 
 /// A trained MAPPO model: the networks on a plain (inference) device and
@@ -296,22 +235,7 @@ pub struct MappoModel {
 impl MappoModel {
     /// Saves `model.bpk` and `model.toml` into `dir`, creating it if needed.
     pub fn save(&self, dir: impl AsRef<Path>) -> Result<(), LearnError> {
-        let dir = dir.as_ref();
-        std::fs::create_dir_all(dir).map_err(|source| io(dir, source))?;
-        let spec_path = dir.join(SPEC_FILE);
-        let text = toml::to_string(&self.spec).map_err(|e| LearnError::ModelToml {
-            path: spec_path.clone(),
-            message: e.to_string(),
-        })?;
-        std::fs::write(&spec_path, text).map_err(|source| io(&spec_path, source))?;
-        let weights = dir.join(WEIGHTS_FILE);
-        self.net
-            .clone()
-            .save_file(&weights)
-            .map_err(|e| LearnError::Weights {
-                path: weights,
-                message: e.to_string(),
-            })
+        folder::save(dir.as_ref(), &self.spec, &self.net)
     }
 
     /// Loads a model folder on the backend its configuration names.
@@ -334,21 +258,7 @@ impl MappoModel {
 }
 
 fn read_spec(dir: &Path) -> Result<ModelSpec, LearnError> {
-    let path = dir.join(SPEC_FILE);
-    let text = std::fs::read_to_string(&path).map_err(|source| missing_or_io(&path, source))?;
-    let spec: ModelSpec = toml::from_str(&text).map_err(|e| LearnError::ModelToml {
-        path: path.clone(),
-        message: e.to_string(),
-    })?;
-    if spec.format != FORMAT {
-        return Err(LearnError::ModelToml {
-            path,
-            message: format!(
-                "format {} is not {FORMAT}, the one this crate reads",
-                spec.format
-            ),
-        });
-    }
+    let spec: ModelSpec = folder::read_spec(dir, FORMAT, |s: &ModelSpec| s.format)?;
     // A hand-edited description must still be a valid configuration.
     spec.config.clone().check()?;
     Ok(spec)
@@ -356,32 +266,6 @@ fn read_spec(dir: &Path) -> Result<ModelSpec, LearnError> {
 
 fn load_with(dir: &Path, spec: ModelSpec, device: &Device) -> Result<MappoModel, LearnError> {
     let shape = spec.shape()?;
-    let weights = dir.join(WEIGHTS_FILE);
-    if !weights.is_file() {
-        return Err(LearnError::MissingModel { path: weights });
-    }
-    let net = MappoNet::zeros(&shape, device)
-        .try_load_file(&weights)
-        .map_err(|e| LearnError::Weights {
-            path: weights,
-            message: e.to_string(),
-        })?;
+    let net = folder::load_weights(dir, MappoNet::zeros(&shape, device))?;
     Ok(MappoModel { net, spec, shape })
-}
-
-fn io(path: &Path, source: std::io::Error) -> LearnError {
-    LearnError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
-}
-
-fn missing_or_io(path: &Path, source: std::io::Error) -> LearnError {
-    if source.kind() == std::io::ErrorKind::NotFound {
-        LearnError::MissingModel {
-            path: PathBuf::from(path),
-        }
-    } else {
-        io(path, source)
-    }
 }

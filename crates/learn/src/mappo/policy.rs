@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::algorithm::{forward_logits, log_softmax_into, sample};
 use super::model::{MappoModel, MappoNet, NetShape};
+use crate::common::network::argmax;
 use crate::error::LearnError;
 
 /// How a policy turns action probabilities into an action.
@@ -104,15 +105,4 @@ impl Policy for MappoPolicy {
             *action = Action::ALL[index];
         }
     }
-}
-
-/// The index of the largest value; ties go to the lowest index.
-fn argmax(values: &[f32]) -> usize {
-    let mut best = 0;
-    for (i, &v) in values.iter().enumerate() {
-        if v > values[best] {
-            best = i;
-        }
-    }
-    best
 }

@@ -128,3 +128,43 @@ fn early_stopping_ends_a_run_whose_reward_stopped_improving() {
         });
     assert_eq!(last - best.1, 1024);
 }
+
+#[test]
+fn a_fly_mix_trains_one_model_for_every_count() {
+    let config = MappoConfig {
+        fly_mix: vec![1, 2, 3],
+        ..small_config(16384).get().clone()
+    }
+    .check()
+    .unwrap();
+    // The training scenario names the spiders; the mix names the flies.
+    let (model, curve) = mappo::train(&config, scenario(4, 1, 3), 1, &mut |_| {}).unwrap();
+    assert_eq!(model.spec.max_flies, 3);
+    assert!(curve.last().unwrap().episodes > 0);
+    for flies in 1..=3 {
+        let cell = scenario(4, 1, flies);
+        let mut learned = model.policy(&cell, Sampling::Greedy).unwrap();
+        let learned = mean_length(&cell, &mut learned, 100);
+        let random = mean_length(&cell, Heuristic::Random.policy().as_mut(), 100);
+        assert!(
+            learned < random,
+            "{flies} flies: learned {learned:.2} vs random {random:.2}"
+        );
+    }
+    assert!(model.policy(&scenario(4, 1, 4), Sampling::Greedy).is_err());
+    let too_many = MappoConfig {
+        fly_mix: vec![1, 5],
+        obs: pursuit_learn::mappo::ObsSwitches {
+            max_flies: Some(4),
+            ..Default::default()
+        },
+        ..MappoConfig::default()
+    };
+    assert!(
+        too_many
+            .check()
+            .unwrap_err()
+            .to_string()
+            .contains("fly_mix")
+    );
+}

@@ -1,0 +1,272 @@
+//! DQN's hyper-parameters: [`DqnConfig`] deserialises freely (TOML, unknown
+//! keys rejected, every key optional) and [`DqnConfig::check`] turns it into
+//! the [`ValidDqnConfig`] that training accepts, so an invalid configuration
+//! never reaches the loop.
+
+use pursuit_reward::RewardConfig;
+use serde::{Deserialize, Serialize};
+
+use super::errors::DqnParamsError;
+use crate::common::backend::Backend;
+use crate::common::network::Activation;
+use crate::common::obs::ObsSwitches;
+
+/// Every DQN setting; see the module documentation. The paper gives none
+/// of DQN's values; the defaults are common DQN practice (Stable-Baselines3's
+/// and the double-DQN paper's), adjusted to this task in docs/DECISIONS.md
+/// ("DQN"). Step counts are environment steps summed over the parallel
+/// environments, as MAPPO's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DqnConfig {
+    /// Burn backend of the networks.
+    pub backend: Backend,
+    /// Adam's learning rate.
+    pub learning_rate: f64,
+    /// Discount γ.
+    pub gamma: f32,
+    /// Transitions kept per spider in the replay buffer.
+    pub buffer_size: usize,
+    /// Transitions per spider in a minibatch.
+    pub batch_size: usize,
+    /// Environment steps of pure exploration before the first update.
+    pub learning_starts: u64,
+    /// Environment steps per gradient step (with the defaults, `envs = 16`
+    /// and `8`, two gradient steps follow each step of the parallel
+    /// environments).
+    pub train_every: u64,
+    /// Environment steps between hard updates of the target networks
+    /// (counted from the start of the run).
+    pub target_update: u64,
+    /// Double DQN: the online network chooses the next action, the target
+    /// network values it.
+    pub double: bool,
+    /// ε at the start of training.
+    pub eps_start: f32,
+    /// ε after the decay, kept to the end.
+    pub eps_end: f32,
+    /// Share of `total_steps` over which ε decays linearly.
+    pub exploration_fraction: f32,
+    /// Training budget in environment steps.
+    pub total_steps: u64,
+    /// Stop when the mean episode reward has not improved for this many
+    /// environment steps (MAPPO's rule, SPEC section 6); `0` never stops
+    /// early.
+    pub patience: u64,
+    /// Environments stepped in parallel (batched in one forward pass).
+    pub envs: usize,
+    /// Environment steps between learning-curve points (and early-stopping
+    /// checks); a multiple of `envs`.
+    pub steps_per_point: u64,
+    /// Width of the Q-networks' per-fly-slot encoder (`SlotEncoder`); `0`
+    /// feeds the raw local observation to the perceptron.
+    pub fly_encoder: usize,
+    /// Hidden widths of each Q-network.
+    pub hidden: Vec<usize>,
+    /// Hidden non-linearity.
+    pub activation: Activation,
+    /// Where the Huber loss turns from quadratic to linear (in scaled
+    /// reward units).
+    pub huber_delta: f32,
+    /// Global gradient-norm bound over the bank's gradients; `0` disables it.
+    pub max_grad_norm: f32,
+    /// Rewards are multiplied by this before learning; reported episode
+    /// rewards are unscaled.
+    pub reward_scale: f32,
+    /// Observation switches (`[obs]`) of the local observation.
+    pub obs: ObsSwitches,
+    /// Reward scheme and weights (`[reward]`; each spider learns from its
+    /// own component `r^i`).
+    pub reward: RewardConfig,
+}
+
+impl Default for DqnConfig {
+    fn default() -> Self {
+        DqnConfig {
+            backend: Backend::Ndarray,
+            learning_rate: 5e-4,
+            gamma: 0.99,
+            buffer_size: 100_000,
+            batch_size: 128,
+            learning_starts: 5_000,
+            train_every: 8,
+            target_update: 2_000,
+            double: true,
+            eps_start: 1.0,
+            eps_end: 0.05,
+            exploration_fraction: 0.2,
+            total_steps: 1_000_000,
+            patience: 100_000,
+            envs: 16,
+            steps_per_point: 2_048,
+            fly_encoder: 32,
+            hidden: vec![64, 64],
+            activation: Activation::Relu,
+            huber_delta: 1.0,
+            max_grad_norm: 10.0,
+            reward_scale: 0.1,
+            obs: ObsSwitches::default(),
+            reward: RewardConfig::default(),
+        }
+    }
+}
+
+/// A configuration that passed [`DqnConfig::check`]; read it through `Deref`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValidDqnConfig(DqnConfig);
+
+impl std::ops::Deref for ValidDqnConfig {
+    type Target = DqnConfig;
+
+    fn deref(&self) -> &DqnConfig {
+        &self.0
+    }
+}
+
+impl ValidDqnConfig {
+    /// The configuration itself.
+    pub fn get(&self) -> &DqnConfig {
+        &self.0
+    }
+
+    /// Parses and checks a TOML configuration.
+    pub fn from_toml(text: &str) -> Result<ValidDqnConfig, DqnParamsError> {
+        DqnConfig::from_toml(text)?.check()
+    }
+
+    /// The default configuration, checked (named as MAPPO's, although the
+    /// paper gives no DQN values).
+    pub fn paper() -> ValidDqnConfig {
+        DqnConfig::default()
+            .check()
+            .expect("the default configuration is valid")
+    }
+
+    /// ε after `steps` environment steps: linear from `eps_start` to
+    /// `eps_end` over `exploration_fraction · total_steps`, then `eps_end`.
+    pub fn epsilon(&self, steps: u64) -> f32 {
+        let decay = f64::from(self.exploration_fraction) * self.total_steps as f64;
+        let progress = if decay > 0.0 {
+            (steps as f64 / decay).min(1.0)
+        } else {
+            1.0
+        };
+        let (start, end) = (f64::from(self.eps_start), f64::from(self.eps_end));
+        (start + (end - start) * progress) as f32
+    }
+}
+
+impl DqnConfig {
+    /// Parses a TOML configuration without checking its values.
+    pub fn from_toml(text: &str) -> Result<DqnConfig, DqnParamsError> {
+        toml::from_str(text).map_err(|e| DqnParamsError::Toml(e.to_string()))
+    }
+
+    /// The configuration as TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a DQN configuration serialises")
+    }
+
+    /// Checks every value; the error names the first offending key.
+    pub fn check(self) -> Result<ValidDqnConfig, DqnParamsError> {
+        let c = &self;
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        let unit = |x: f32| x.is_finite() && (0.0..=1.0).contains(&x);
+        let non_negative = |x: f32| x.is_finite() && x >= 0.0;
+        require(
+            "learning_rate",
+            c.learning_rate,
+            positive(c.learning_rate),
+            "a finite number > 0",
+        )?;
+        require("gamma", c.gamma, unit(c.gamma), "in [0, 1]")?;
+        require(
+            "buffer_size",
+            c.buffer_size,
+            c.buffer_size >= 1,
+            "at least 1",
+        )?;
+        require("batch_size", c.batch_size, c.batch_size >= 1, "at least 1")?;
+        require(
+            "train_every",
+            c.train_every,
+            c.train_every >= 1,
+            "at least 1",
+        )?;
+        require(
+            "target_update",
+            c.target_update,
+            c.target_update >= 1,
+            "at least 1",
+        )?;
+        require("eps_start", c.eps_start, unit(c.eps_start), "in [0, 1]")?;
+        require("eps_end", c.eps_end, unit(c.eps_end), "in [0, 1]")?;
+        require(
+            "exploration_fraction",
+            c.exploration_fraction,
+            unit(c.exploration_fraction),
+            "in [0, 1]",
+        )?;
+        require(
+            "total_steps",
+            c.total_steps,
+            c.total_steps >= 1,
+            "at least 1",
+        )?;
+        require("envs", c.envs, c.envs >= 1, "at least 1")?;
+        require(
+            "steps_per_point",
+            c.steps_per_point,
+            c.steps_per_point >= 1 && c.steps_per_point.is_multiple_of(c.envs as u64),
+            "a positive multiple of `envs`",
+        )?;
+        require(
+            "hidden",
+            format!("{:?}", c.hidden),
+            c.hidden.iter().all(|&w| w >= 1),
+            "a list of widths ≥ 1",
+        )?;
+        require(
+            "huber_delta",
+            c.huber_delta,
+            positive(f64::from(c.huber_delta)),
+            "a finite number > 0",
+        )?;
+        require(
+            "max_grad_norm",
+            c.max_grad_norm,
+            non_negative(c.max_grad_norm),
+            "a finite number ≥ 0 (0: no clipping)",
+        )?;
+        require(
+            "reward_scale",
+            c.reward_scale,
+            positive(f64::from(c.reward_scale)),
+            "a finite number > 0",
+        )?;
+        require(
+            "obs.max_flies",
+            format!("{:?}", c.obs.max_flies),
+            c.obs.max_flies != Some(0),
+            "at least 1 (or unset)",
+        )?;
+        Ok(ValidDqnConfig(self))
+    }
+}
+
+fn require(
+    key: &'static str,
+    value: impl std::fmt::Display,
+    ok: bool,
+    expected: &'static str,
+) -> Result<(), DqnParamsError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(DqnParamsError::Invalid {
+            key,
+            value: value.to_string(),
+            expected,
+        })
+    }
+}

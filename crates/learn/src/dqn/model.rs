@@ -1,0 +1,209 @@
+//! The DQN Q-networks, the trained model with its description, and model
+//! folders (`model.bpk` beside `model.toml`, as MAPPO's; see
+//! [`crate::common::folder`]).
+
+use std::path::Path;
+
+use burn::tensor::{Device, Tensor, TensorData};
+use pursuit_env::{Observer, Rules, Scenario};
+use serde::{Deserialize, Serialize};
+
+use super::hyperparams::DqnConfig;
+use crate::common::folder::{self, Trained};
+use crate::common::network::{BankShape, SlotEncoder, SlotLayout, SlotMlp};
+use crate::error::LearnError;
+
+pub use crate::common::folder::{SPEC_FILE, WEIGHTS_FILE};
+
+/// Version of the DQN model-folder layout written by this crate.
+pub const FORMAT: u32 = 1;
+
+/// The shapes of the Q-network bank, derived from a [`ModelSpec`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct QShape {
+    /// The fly-slot layout of local observations and the encoder's width,
+    /// when the networks encode slots.
+    pub slots: Option<(SlotLayout, usize)>,
+    /// The bank: one network per spider (its input is the encoded observation).
+    pub bank: BankShape,
+    /// Length of a local observation.
+    pub obs_len: usize,
+}
+
+impl QShape {
+    /// Spiders, one network each.
+    pub fn spiders(&self) -> usize {
+        self.bank.groups
+    }
+
+    /// Actions, one value each.
+    pub fn actions(&self) -> usize {
+        self.bank.output
+    }
+}
+
+/// What a model folder's `model.toml` holds: enough to rebuild the networks
+/// and to decide which scenarios the model can serve.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSpec {
+    /// Layout version ([`FORMAT`]).
+    pub format: u32,
+    /// Spiders of the training scenario (a model serves only this count).
+    pub spiders: usize,
+    /// Flies of the training scenario.
+    pub flies: usize,
+    /// Fly slots of the observation: the model serves up to this many flies.
+    pub max_flies: usize,
+    /// Seed of the training run.
+    pub seed: u64,
+    /// The training rules; a served scenario needs the same grid and actions.
+    pub rules: Rules,
+    /// The training configuration (its `obs.max_flies` resolved).
+    pub config: DqnConfig,
+}
+
+impl ModelSpec {
+    /// The description of a model trained with `config` on `scenario`.
+    pub fn new(config: &DqnConfig, scenario: &Scenario, seed: u64) -> ModelSpec {
+        let max_flies = config.obs.max_flies.unwrap_or(scenario.flies());
+        let mut config = config.clone();
+        config.obs.max_flies = Some(max_flies);
+        ModelSpec {
+            format: FORMAT,
+            spiders: scenario.spiders(),
+            flies: scenario.flies(),
+            max_flies,
+            seed,
+            rules: *scenario.rules(),
+            config,
+        }
+    }
+
+    /// The training scenario.
+    pub fn scenario(&self) -> Result<Scenario, LearnError> {
+        Ok(Scenario::new(self.rules, self.spiders, self.flies)?)
+    }
+
+    /// An observer of `scenario` with the model's observation layout (its
+    /// local encoding is what the networks read).
+    pub fn observer(&self, scenario: Scenario) -> Result<Observer, LearnError> {
+        Ok(Observer::new(scenario, self.config.obs.to_obs_config())?)
+    }
+
+    /// The network shapes.
+    pub fn shape(&self) -> Result<QShape, LearnError> {
+        let observer = self.observer(self.scenario()?)?;
+        let c = &self.config;
+        let obs_len = observer.local_len();
+        let slots = (c.fly_encoder > 0).then(|| {
+            let layout = SlotLayout {
+                head: 2,
+                slots: self.max_flies,
+                width: 3 + usize::from(c.obs.parity),
+                tail: if c.obs.blocked {
+                    self.rules.action_count()
+                } else {
+                    0
+                },
+            };
+            (layout, c.fly_encoder)
+        });
+        if let Some((layout, _)) = slots {
+            // The layout restates pursuit-env's documented encoding; a
+            // mismatch is a bug in one of the two crates, not a user error.
+            assert_eq!(
+                layout.len(),
+                obs_len,
+                "the fly-slot layout disagrees with Observer::write_local"
+            );
+        }
+        Ok(QShape {
+            slots,
+            bank: BankShape {
+                groups: self.spiders,
+                input: slots.map_or(obs_len, |(layout, hidden)| {
+                    SlotEncoder::output(layout, hidden)
+                }),
+                hidden: c.hidden.clone(),
+                output: self.rules.action_count(),
+                activation: c.activation,
+            },
+            obs_len,
+        })
+    }
+
+    /// Whether the model can serve `scenario`: the same spider count, grid
+    /// and action set, and no more flies than its fly slots. Other rules
+    /// (collisions, capture, time limit) may differ.
+    pub fn check(&self, scenario: &Scenario) -> Result<(), LearnError> {
+        let trained = Trained {
+            spiders: self.spiders,
+            flies: self.flies,
+            max_flies: self.max_flies,
+            rules: &self.rules,
+            per_spider: "Q-network",
+        };
+        folder::check_serves(trained, scenario)
+    }
+}
+
+/// A trained DQN model: the Q-network bank on a plain (inference) device
+/// and its description.
+#[derive(Debug, Clone)]
+pub struct DqnModel {
+    /// The online networks at the end of training.
+    pub net: SlotMlp,
+    /// Their description.
+    pub spec: ModelSpec,
+    /// Their shapes (derived from `spec`).
+    pub shape: QShape,
+}
+
+impl DqnModel {
+    /// Saves `model.bpk` and `model.toml` into `dir`, creating it if needed.
+    pub fn save(&self, dir: impl AsRef<Path>) -> Result<(), LearnError> {
+        folder::save(dir.as_ref(), &self.spec, &self.net)
+    }
+
+    /// Loads a model folder on the backend its configuration names.
+    pub fn load(dir: impl AsRef<Path>) -> Result<DqnModel, LearnError> {
+        let spec = read_spec(dir.as_ref())?;
+        let device = spec.config.backend.device();
+        load_with(dir.as_ref(), spec, &device)
+    }
+
+    /// Loads a model folder onto `device` (a plain device).
+    pub fn load_on(dir: impl AsRef<Path>, device: &Device) -> Result<DqnModel, LearnError> {
+        let spec = read_spec(dir.as_ref())?;
+        load_with(dir.as_ref(), spec, device)
+    }
+
+    /// The device the networks live on.
+    pub fn device(&self) -> Device {
+        self.net.mlp.layers[0].weight.val().device()
+    }
+}
+
+/// Action values `[G, R, actions]` (flattened) of observations `[G, R, len]`,
+/// on the host.
+pub(crate) fn q_values(net: &SlotMlp, obs: &[f32], dims: [usize; 3], device: &Device) -> Vec<f32> {
+    let input = Tensor::<3>::from_data(TensorData::new(obs.to_vec(), dims), device);
+    net.forward(input)
+        .into_data()
+        .try_into_vec::<f32>()
+        .expect("f32 network outputs")
+}
+
+fn read_spec(dir: &Path) -> Result<ModelSpec, LearnError> {
+    let spec: ModelSpec = folder::read_spec(dir, FORMAT, |s: &ModelSpec| s.format)?;
+    // A hand-edited description must still be a valid configuration.
+    spec.config.clone().check()?;
+    Ok(spec)
+}
+
+fn load_with(dir: &Path, spec: ModelSpec, device: &Device) -> Result<DqnModel, LearnError> {
+    let shape = spec.shape()?;
+    let net = folder::load_weights(dir, SlotMlp::zeros(shape.slots, &shape.bank, device))?;
+    Ok(DqnModel { net, spec, shape })
+}

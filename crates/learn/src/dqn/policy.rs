@@ -1,0 +1,59 @@
+//! A trained DQN model as a [`Policy`]: every spider acts greedily on its
+//! own local observation (SPEC section 5), all spiders in one batched
+//! forward pass.
+
+use burn::tensor::Device;
+use pursuit_env::{Action, Observer, Policy, Scenario, SimRng, State};
+
+use super::model::{DqnModel, QShape, q_values};
+use crate::common::network::{SlotMlp, argmax};
+use crate::error::LearnError;
+
+/// See the module documentation. Built by [`DqnModel::policy`]; it ignores
+/// the generator it is given (greedy actions, ties to the lowest index).
+#[derive(Debug, Clone)]
+pub struct DqnPolicy {
+    net: SlotMlp,
+    shape: QShape,
+    device: Device,
+    observer: Observer,
+    obs: Vec<f32>,
+}
+
+impl DqnModel {
+    /// A greedy policy for `scenario`, or why the model cannot serve it (see
+    /// [`ModelSpec::check`](super::model::ModelSpec::check)).
+    pub fn policy(&self, scenario: &Scenario) -> Result<DqnPolicy, LearnError> {
+        self.spec.check(scenario)?;
+        let observer = self.spec.observer(*scenario)?;
+        Ok(DqnPolicy {
+            net: self.net.clone(),
+            shape: self.shape.clone(),
+            device: self.device(),
+            obs: vec![0.0; scenario.spiders() * observer.local_len()],
+            observer,
+        })
+    }
+}
+
+impl Policy for DqnPolicy {
+    fn act(
+        &mut self,
+        _scenario: &Scenario,
+        state: &State,
+        _rng: &mut SimRng,
+        actions: &mut [Action],
+    ) {
+        let n = self.shape.spiders();
+        let len = self.observer.local_len();
+        for i in 0..n {
+            self.observer
+                .write_local(state, i, &mut self.obs[i * len..(i + 1) * len]);
+        }
+        let q = q_values(&self.net, &self.obs, [n, 1, len], &self.device);
+        let a = self.shape.actions();
+        for (i, action) in actions.iter_mut().enumerate() {
+            *action = Action::ALL[argmax(&q[i * a..(i + 1) * a])];
+        }
+    }
+}

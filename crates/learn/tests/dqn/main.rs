@@ -1,0 +1,43 @@
+//! The DQN learner's tests: one binary (Burn makes every test binary large
+//! to link), one module per concern.
+
+mod config;
+mod loss;
+mod model;
+mod replay;
+mod training;
+
+use pursuit_env::{Rules, Scenario};
+use pursuit_learn::dqn::{DqnConfig, ValidDqnConfig};
+
+/// `spiders × flies` under the `paper` rules on a `side × side` grid.
+pub fn scenario(side: u16, spiders: usize, flies: usize) -> Scenario {
+    let rules = Rules {
+        width: side,
+        height: side,
+        ..Rules::default()
+    };
+    Scenario::new(rules, spiders, flies).expect("a valid scenario")
+}
+
+/// A configuration small enough for tests: `total_steps` environment steps
+/// on 8 environments, exploring for the first half, with a small buffer,
+/// early learning and frequent target updates.
+pub fn small_config(total_steps: u64) -> ValidDqnConfig {
+    DqnConfig {
+        envs: 8,
+        total_steps,
+        learning_starts: 256,
+        buffer_size: 10_000,
+        batch_size: 64,
+        train_every: 4,
+        target_update: 256,
+        exploration_fraction: 0.5,
+        steps_per_point: 256,
+        learning_rate: 1e-3,
+        hidden: vec![32, 32],
+        ..DqnConfig::default()
+    }
+    .check()
+    .expect("a valid test configuration")
+}

@@ -1,0 +1,131 @@
+//! Short training runs: learning beats chance, seeds fix everything, and
+//! the curve is made as documented.
+
+use pursuit_env::{Action, Policy, Scenario, SimRng, State, Status};
+use pursuit_heuristics::Heuristic;
+use pursuit_learn::CurvePoint;
+use pursuit_learn::dqn::{self, DqnConfig};
+use rand::SeedableRng;
+
+use super::{scenario, small_config};
+
+/// Mean episode length of `policy` over `episodes` resets (seeds `0..`).
+fn mean_length(scenario: &Scenario, policy: &mut dyn Policy, episodes: u64) -> f64 {
+    let mut total = 0u64;
+    for seed in 0..episodes {
+        let mut env = pursuit_env::Env::new(*scenario, 1000 + seed);
+        let mut rng = SimRng::seed_from_u64(seed);
+        let mut actions = vec![Action::Up; scenario.spiders()];
+        policy.reset(scenario);
+        loop {
+            policy.act(scenario, env.state(), &mut rng, &mut actions);
+            if env.step(&actions).unwrap().status != Status::Running {
+                break;
+            }
+        }
+        total += u64::from(env.state().t);
+    }
+    total as f64 / episodes as f64
+}
+
+#[test]
+fn a_short_run_beats_the_random_policy_on_one_spider_and_one_fly() {
+    let scenario = scenario(3, 1, 1);
+    let (model, curve) = dqn::train(&small_config(6144), scenario, 1, &mut |_| {}).unwrap();
+    assert_eq!(curve.len(), 24);
+    let mut learned = model.policy(&scenario).unwrap();
+    let learned = mean_length(&scenario, &mut learned, 200);
+    let random = mean_length(&scenario, Heuristic::Random.policy().as_mut(), 200);
+    // Random walks take about 15 steps here; with the parity and blocked
+    // bits the learner catches the fly in about 2.
+    assert!(
+        learned < random / 3.0,
+        "learned {learned:.2} vs random {random:.2}"
+    );
+}
+
+fn strip(curve: &[CurvePoint]) -> Vec<CurvePoint> {
+    curve.iter().map(|p| p.without_timing()).collect()
+}
+
+#[test]
+fn the_same_seed_gives_the_same_curve_and_model() {
+    let scenario = scenario(5, 2, 2);
+    let config = small_config(1024);
+    let run = |seed| dqn::train(&config, scenario, seed, &mut |_| {}).unwrap();
+    let ((a, curve_a), (b, curve_b), (_, curve_c)) = (run(3), run(3), run(4));
+    assert_eq!(strip(&curve_a), strip(&curve_b));
+    assert_ne!(strip(&curve_a), strip(&curve_c));
+    assert!(curve_a.last().unwrap().updates > 0, "it learned something");
+    let mut pa = a.policy(&scenario).unwrap();
+    let mut pb = b.policy(&scenario).unwrap();
+    let (mut world, mut rng) = (SimRng::seed_from_u64(0), SimRng::seed_from_u64(1));
+    let (mut x, mut y) = ([Action::Up; 2], [Action::Up; 2]);
+    for _ in 0..50 {
+        let state = State::random(&scenario, &mut world);
+        pa.act(&scenario, &state, &mut rng, &mut x);
+        pb.act(&scenario, &state, &mut rng, &mut y);
+        assert_eq!(x, y);
+    }
+}
+
+#[test]
+fn curve_points_follow_the_schedule() {
+    let mut seen = Vec::new();
+    let config = small_config(1000);
+    let (_, curve) = dqn::train(&config, scenario(4, 1, 2), 0, &mut |p| seen.push(*p)).unwrap();
+    assert_eq!(seen, curve);
+    // Points every 256 steps and at the end (1000 rounded up to 1000, a
+    // multiple of 8 environments).
+    assert_eq!(
+        curve.iter().map(|p| p.steps).collect::<Vec<_>>(),
+        [256, 512, 768, 1000]
+    );
+    // No update before learning starts; one per 4 steps after it.
+    assert_eq!(curve[0].updates, 0);
+    assert_eq!(curve[0].policy_loss, 0.0);
+    assert_eq!(curve.last().unwrap().updates, (1000 - 256) / 4);
+    // The entropy field carries ε.
+    for p in &curve {
+        assert_eq!(p.entropy, config.epsilon(p.steps));
+        assert_eq!(p.policy_loss, p.value_loss);
+        assert!(p.timing.steps_per_second > 0.0);
+    }
+}
+
+#[test]
+fn plain_dqn_and_the_raw_observation_train_too() {
+    let config = DqnConfig {
+        double: false,
+        fly_encoder: 0,
+        ..small_config(512).get().clone()
+    }
+    .check()
+    .unwrap();
+    let scenario = scenario(5, 3, 2);
+    let (model, curve) = dqn::train(&config, scenario, 2, &mut |_| {}).unwrap();
+    assert!(model.shape.slots.is_none());
+    assert!(curve.iter().all(|p| p.policy_loss.is_finite()));
+    let mut policy = model.policy(&scenario).unwrap();
+    assert!(mean_length(&scenario, &mut policy, 3) > 0.0);
+}
+
+#[test]
+fn early_stopping_ends_a_run_whose_reward_stopped_improving() {
+    let config = DqnConfig {
+        patience: 1024,
+        ..small_config(200_000).get().clone()
+    }
+    .check()
+    .unwrap();
+    let (_, curve) = dqn::train(&config, scenario(3, 1, 1), 5, &mut |_| {}).unwrap();
+    let last = curve.last().unwrap().steps;
+    assert!(last < 200_000, "ran to the budget");
+    let best = curve
+        .iter()
+        .filter_map(|p| p.mean_reward.map(|r| (r, p.steps)))
+        .fold((f32::NEG_INFINITY, 0), |best, (r, s)| {
+            if r > best.0 { (r, s) } else { best }
+        });
+    assert_eq!(last - best.1, 1024);
+}
