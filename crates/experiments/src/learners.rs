@@ -273,15 +273,9 @@ pub(crate) fn learner_config(
                 })
         }
         Learner::Dqn => {
-            if !mix.is_empty() {
-                return Err(ConfigError::Invalid {
-                    key: "training.layout",
-                    why: "dqn does not train on a mix of fly counts yet: use \"per-cell\"".into(),
-                });
-            }
-            params
-                .dqn
-                .clone()
+            let mut config = params.dqn.clone();
+            config.fly_mix = mix;
+            config
                 .check()
                 .map(LearnerConfig::Dqn)
                 .map_err(|e| ConfigError::Invalid {

@@ -54,11 +54,13 @@ fn the_smoke_configuration_writes_a_complete_run_folder() {
 }
 
 #[test]
-fn mappo_and_ablation_tomls_are_the_defaults() {
+fn learner_and_ablation_tomls_are_the_defaults() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
     let read = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap();
     let mappo = pursuit_learn::MappoConfig::from_toml(&read("mappo.toml")).unwrap();
     assert_eq!(mappo, pursuit_learn::MappoConfig::default());
+    let dqn = pursuit_learn::dqn::DqnConfig::from_toml(&read("dqn.toml")).unwrap();
+    assert_eq!(dqn, pursuit_learn::dqn::DqnConfig::default());
     let ablation = pursuit_experiments::AblationConfig::from_toml(&read("ablation.toml")).unwrap();
     assert_eq!(ablation, pursuit_experiments::AblationConfig::default());
     assert_eq!(ablation.validate().unwrap().variants.len(), 3);

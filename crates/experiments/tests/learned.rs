@@ -31,6 +31,23 @@ fn tiny_mappo() -> MappoConfig {
     }
 }
 
+/// DQN small enough to train in a fraction of a second.
+fn tiny_dqn() -> pursuit_learn::dqn::DqnConfig {
+    pursuit_learn::dqn::DqnConfig {
+        envs: 4,
+        total_steps: 512,
+        steps_per_point: 256,
+        learning_starts: 128,
+        batch_size: 32,
+        buffer_size: 1000,
+        train_every: 4,
+        target_update: 128,
+        hidden: vec![16],
+        fly_encoder: 8,
+        ..pursuit_learn::dqn::DqnConfig::default()
+    }
+}
+
 fn small_rules() -> RulesFile {
     RulesFile {
         preset: Some(Preset::Paper),
@@ -269,12 +286,13 @@ fn per_spider_count_trains_one_model_per_spider_count_for_every_fly_count() {
         rules: small_rules(),
         spiders: vec![1, 2],
         flies: vec![1, 2, 3],
-        methods: vec!["mappo".into()],
+        methods: vec!["mappo".into(), "dqn".into()],
         reference: "mappo".into(),
         episodes: 5,
         out: dir.clone(),
         params: pursuit_experiments::MethodParams {
             mappo: tiny_mappo(),
+            dqn: tiny_dqn(),
             ..Default::default()
         },
         training: pursuit_experiments::TrainingConfig {
@@ -290,9 +308,35 @@ fn per_spider_count_trains_one_model_per_spider_count_for_every_fly_count() {
         .iter()
         .map(|t| (t.scenario.spiders(), t.fly_mix.clone()))
         .collect();
-    assert_eq!(shapes, [(1, vec![1, 2, 3]), (2, vec![1, 2, 3])]);
+    let mix = vec![1, 2, 3];
+    assert_eq!(
+        shapes,
+        [
+            (1, mix.clone()),
+            (2, mix.clone()),
+            (1, mix.clone()),
+            (2, mix)
+        ]
+    );
     assert!(dir.join("models/mappo/2x1-3/model/model.toml").is_file());
+    assert!(dir.join("models/dqn/1x1-3/model/model.toml").is_file());
     let results = pursuit_experiments::run(&experiment, &pursuit_experiments::Silent).unwrap();
-    assert_eq!(results.cells.len(), 6);
+    assert_eq!(results.cells.len(), 12);
+    // A run folder serves `--models`: each learner finds its own models.
+    let mut loaded = pursuit_experiments::ExperimentConfig {
+        training: pursuit_experiments::TrainingConfig {
+            models: Some(dir.clone()),
+            ..Default::default()
+        },
+        ..config
+    }
+    .validate()
+    .unwrap();
+    pursuit_experiments::train_learned(&mut loaded, &Count(Default::default())).unwrap();
+    let again = pursuit_experiments::run(&loaded, &pursuit_experiments::Silent).unwrap();
+    let lengths = |r: &pursuit_experiments::RunResults| -> Vec<f64> {
+        r.cells.iter().map(|c| c.result.mean_length).collect()
+    };
+    assert_eq!(lengths(&again), lengths(&results));
     std::fs::remove_dir_all(&dir).unwrap();
 }

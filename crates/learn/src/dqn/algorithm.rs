@@ -133,8 +133,9 @@ impl<'a> Run<'a> {
         device: Device,
     ) -> Result<Run<'a>, LearnError> {
         let scenario = spec.scenario()?;
-        let venv = VecEnv::new(
+        let venv = VecEnv::with_fly_counts(
             scenario,
+            &spec.config.fly_mix,
             spec.config.obs.to_obs_config(),
             config.reward,
             config.envs,

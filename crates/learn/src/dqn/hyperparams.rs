@@ -75,6 +75,11 @@ pub struct DqnConfig {
     pub reward_scale: f32,
     /// Observation switches (`[obs]`) of the local observation.
     pub obs: ObsSwitches,
+    /// Fly counts of the training environments, as `MappoConfig::fly_mix`:
+    /// environment `e` has `fly_mix[e % len]` flies; empty: the training
+    /// scenario's count.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub fly_mix: Vec<usize>,
     /// Reward scheme and weights (`[reward]`; each spider learns from its
     /// own component `r^i`).
     pub reward: RewardConfig,
@@ -106,6 +111,7 @@ impl Default for DqnConfig {
             max_grad_norm: 10.0,
             reward_scale: 0.1,
             obs: ObsSwitches::default(),
+            fly_mix: Vec::new(),
             reward: RewardConfig::default(),
         }
     }
@@ -249,6 +255,12 @@ impl DqnConfig {
             format!("{:?}", c.obs.max_flies),
             c.obs.max_flies != Some(0),
             "at least 1 (or unset)",
+        )?;
+        require(
+            "fly_mix",
+            format!("{:?}", c.fly_mix),
+            c.obs.accepts_mix(&c.fly_mix),
+            "a list of fly counts ≥ 1, none above `obs.max_flies`",
         )?;
         Ok(ValidDqnConfig(self))
     }

@@ -66,7 +66,7 @@ pub struct ModelSpec {
 impl ModelSpec {
     /// The description of a model trained with `config` on `scenario`.
     pub fn new(config: &DqnConfig, scenario: &Scenario, seed: u64) -> ModelSpec {
-        let max_flies = config.obs.max_flies.unwrap_or(scenario.flies());
+        let max_flies = config.obs.slots_for(scenario.flies(), &config.fly_mix);
         let mut config = config.clone();
         config.obs.max_flies = Some(max_flies);
         ModelSpec {

@@ -272,11 +272,10 @@ impl MappoConfig {
             c.obs.max_flies != Some(0),
             "at least 1 (or unset)",
         )?;
-        let most = c.fly_mix.iter().copied().max().unwrap_or(1);
         require(
             "fly_mix",
             format!("{:?}", c.fly_mix),
-            c.fly_mix.iter().all(|&m| m >= 1) && c.obs.max_flies.is_none_or(|slots| most <= slots),
+            c.obs.accepts_mix(&c.fly_mix),
             "a list of fly counts ≥ 1, none above `obs.max_flies`",
         )?;
         Ok(ValidMappoConfig(self))
