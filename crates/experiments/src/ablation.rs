@@ -268,6 +268,7 @@ pub fn run_ablation(
             spiders: vec![config.spiders],
             flies: vec![config.flies],
             reference: names[0].clone(),
+            extra_references: Vec::new(),
             methods: names,
             episodes: config.episodes,
             seed: config.eval_seed,

@@ -35,6 +35,10 @@ pub struct ExperimentConfig {
     pub threads: usize,
     /// The method that paired comparisons in the report are made against.
     pub reference: String,
+    /// More methods to compare every other method against, each in a
+    /// section of its own (names not among `methods` are skipped, so the
+    /// default can name learned methods that a run leaves out).
+    pub extra_references: Vec<String>,
     /// Where the run folder goes.
     pub out: PathBuf,
     /// The reward that scores every method's episodes.
@@ -78,13 +82,21 @@ impl Default for ExperimentConfig {
             },
             spiders: (1..=4).collect(),
             flies: (1..=10).collect(),
-            methods: ["random", "closest", "hungarian-greedy", "rollout"]
-                .map(String::from)
-                .into(),
+            methods: [
+                "random",
+                "closest",
+                "hungarian-greedy",
+                "rollout",
+                "mappo",
+                "dqn",
+            ]
+            .map(String::from)
+            .into(),
             episodes: 1000,
             seed: 2024,
             threads: 0,
             reference: "closest".into(),
+            extra_references: vec!["mappo".into()],
             out: PathBuf::from("runs/paper"),
             reward: RewardConfig::default(),
             params: MethodParams::default(),
@@ -217,6 +229,21 @@ fn first_duplicate(names: &[String]) -> Option<&String> {
         .map(|(_, name)| name)
 }
 
+impl Experiment {
+    /// The methods paired comparisons are made against: `reference`, then
+    /// every extra reference that is one of the methods.
+    pub fn references(&self) -> Vec<&str> {
+        let c = &self.config;
+        let mut out = vec![c.reference.as_str()];
+        for extra in &c.extra_references {
+            if c.methods.contains(extra) && !out.contains(&extra.as_str()) {
+                out.push(extra);
+            }
+        }
+        out
+    }
+}
+
 /// A checked experiment: valid rules, every cell a valid scenario, every
 /// method built.
 pub struct Experiment {
@@ -249,7 +276,7 @@ mod tests {
     fn defaults_are_the_papers_grid() {
         let experiment = ExperimentConfig::from_toml("").unwrap().validate().unwrap();
         assert_eq!(experiment.scenarios.len(), 40);
-        assert_eq!(experiment.methods.len(), 4);
+        assert_eq!(experiment.methods.len(), 6);
     }
 
     #[test]

@@ -24,15 +24,15 @@ use crate::training::{LearnerConfig, TrainError, TrainProgress, TrainSpec, Train
 pub const LEARNED: [&str; 2] = ["mappo", "dqn"];
 
 /// Which models a learned method trains for the grid.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Layout {
     /// One model per cell, trained on that cell (the paper's reading).
-    #[default]
     PerCell,
     /// One model per spider count, trained on a mix of the grid's fly
     /// counts (one count per training environment) and serving them all,
-    /// which SPEC section 5's variable-object representation allows.
+    /// which SPEC section 5's variable-object representation allows; the
+    /// default (docs/DECISIONS.md says why).
     PerSpiderCount,
 }
 
@@ -54,7 +54,7 @@ pub struct TrainingConfig {
 impl Default for TrainingConfig {
     fn default() -> Self {
         TrainingConfig {
-            layout: Layout::PerCell,
+            layout: Layout::PerSpiderCount,
             seed: 1,
             models: None,
             sampling: Sampling::Greedy,

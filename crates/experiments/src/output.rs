@@ -63,7 +63,11 @@ pub fn write_run(
     };
     put("config.toml", &experiment.config.to_toml())?;
     let cells: Vec<_> = results.cells.iter().map(|c| c.result.clone()).collect();
-    let paired = paired_lengths(results, &experiment.config.reference);
+    let paired: Vec<_> = experiment
+        .references()
+        .into_iter()
+        .flat_map(|reference| paired_lengths(results, reference))
+        .collect();
     put("results.csv", &csv(&cells)?)?;
     let json = ResultsFile {
         cells,

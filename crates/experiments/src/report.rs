@@ -194,16 +194,37 @@ pub fn markdown(
             });
         }
     }
+    for reference in experiment.references() {
+        comparison(&mut md, experiment, results, paired, reference);
+    }
+    optimality(&mut md, experiment, results);
+    training(&mut md, experiment);
+    md
+}
+
+/// The paired comparison of every method against `reference`.
+fn comparison(
+    md: &mut String,
+    experiment: &Experiment,
+    results: &RunResults,
+    paired: &[PairedDiff],
+    reference: &str,
+) {
+    let config = &experiment.config;
     let _ = writeln!(
         md,
-        "## Paired comparison against `{}`\n\nMean paired difference in episode length \
-         (method − {}) with its 95% CI, over the same initial states. **Bold**: the interval \
-         excludes zero. Negative is faster.\n",
-        config.reference, config.reference
+        "## Paired comparison against `{reference}`\n\nMean paired difference in episode \
+         length (method − {reference}) with its 95% CI, over the same initial states. \
+         **Bold**: the interval excludes zero. Negative is faster.\n"
     );
-    for method in results.methods.iter().filter(|m| **m != config.reference) {
+    let paired: Vec<PairedDiff> = paired
+        .iter()
+        .filter(|d| d.reference == reference)
+        .cloned()
+        .collect();
+    for method in results.methods.iter().filter(|m| *m != reference) {
         let _ = writeln!(md, "### {method}\n");
-        table(&mut md, config, |n, m| {
+        table(md, config, |n, m| {
             paired
                 .iter()
                 .find(|d| d.method == *method && d.spiders == n && d.flies == m)
@@ -216,16 +237,13 @@ pub fn markdown(
                     }
                 })
         });
-        let (better, worse, tied) = tally(paired, method);
+        let (better, worse, tied) = tally(&paired, method);
         let _ = writeln!(
             md,
             "Significantly shorter on {better} cells, longer on {worse}, no significant \
              difference on {tied}.\n"
         );
     }
-    optimality(&mut md, experiment, results);
-    training(&mut md, experiment);
-    md
 }
 
 /// The training section: every learned method's cells, what they cost and

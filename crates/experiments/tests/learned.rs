@@ -238,6 +238,10 @@ fn the_grid_trains_learned_methods_per_cell_and_resumes() {
             mappo: tiny_mappo(),
             ..Default::default()
         },
+        training: pursuit_experiments::TrainingConfig {
+            layout: pursuit_experiments::Layout::PerCell,
+            ..Default::default()
+        },
         ..Default::default()
     };
     let mut experiment = config.validate().unwrap();
