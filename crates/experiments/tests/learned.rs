@@ -344,3 +344,43 @@ fn per_spider_count_trains_one_model_per_spider_count_for_every_fly_count() {
     assert_eq!(lengths(&again), lengths(&results));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn trainings_do_not_depend_on_the_thread_count() {
+    let run = |threads: usize| {
+        let dir = temp(&format!("threads-{threads}"));
+        let config = pursuit_experiments::ExperimentConfig {
+            rules: small_rules(),
+            spiders: vec![1, 2],
+            flies: vec![1, 2],
+            methods: vec!["mappo".into(), "dqn".into()],
+            reference: "mappo".into(),
+            episodes: 8,
+            threads,
+            out: dir.clone(),
+            params: pursuit_experiments::MethodParams {
+                mappo: tiny_mappo(),
+                dqn: tiny_dqn(),
+                ..Default::default()
+            },
+            training: pursuit_experiments::TrainingConfig {
+                layout: pursuit_experiments::Layout::PerCell,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let mut experiment = config.validate().unwrap();
+        let trainings =
+            pursuit_experiments::train_learned(&mut experiment, &Count(Default::default()))
+                .unwrap();
+        let curves: Vec<Vec<_>> = trainings
+            .iter()
+            .map(|t| t.trained.curve.iter().map(|p| p.without_timing()).collect())
+            .collect();
+        let results = pursuit_experiments::run(&experiment, &pursuit_experiments::Silent).unwrap();
+        let lengths: Vec<f64> = results.cells.iter().map(|c| c.result.mean_length).collect();
+        std::fs::remove_dir_all(&dir).unwrap();
+        (curves, lengths)
+    };
+    assert_eq!(run(1), run(3));
+}
