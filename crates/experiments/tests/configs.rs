@@ -65,3 +65,13 @@ fn learner_and_ablation_tomls_are_the_defaults() {
     assert_eq!(ablation, pursuit_experiments::AblationConfig::default());
     assert_eq!(ablation.validate().unwrap().variants.len(), 3);
 }
+
+#[test]
+fn every_shipped_experiment_configuration_validates() {
+    for name in ["paper.toml", "smoke.toml", "joint.toml", "learned-smoke.toml"] {
+        let experiment = config(name)
+            .validate()
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(!experiment.scenarios.is_empty(), "{name}");
+    }
+}
