@@ -68,7 +68,13 @@ fn learner_and_ablation_tomls_are_the_defaults() {
 
 #[test]
 fn every_shipped_experiment_configuration_validates() {
-    for name in ["paper.toml", "smoke.toml", "joint.toml", "learned-smoke.toml"] {
+    for name in [
+        "paper.toml",
+        "smoke.toml",
+        "joint.toml",
+        "learned-smoke.toml",
+        "full-budget.toml",
+    ] {
         let experiment = config(name)
             .validate()
             .unwrap_or_else(|e| panic!("{name}: {e}"));

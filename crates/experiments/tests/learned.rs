@@ -58,6 +58,65 @@ fn small_rules() -> RulesFile {
     }
 }
 
+/// A grid of `methods` on the small rules with the tiny learners, trained
+/// with `layout` into `dir`, its reference the first learned method.
+fn learned_grid(
+    dir: &std::path::Path,
+    spiders: Vec<usize>,
+    flies: Vec<usize>,
+    methods: &[&str],
+    layout: pursuit_experiments::Layout,
+) -> pursuit_experiments::ExperimentConfig {
+    pursuit_experiments::ExperimentConfig {
+        rules: small_rules(),
+        spiders,
+        flies,
+        methods: methods.iter().map(|m| m.to_string()).collect(),
+        reference: if methods.contains(&"closest") {
+            "closest".into()
+        } else {
+            "mappo".into()
+        },
+        episodes: 10,
+        out: dir.to_path_buf(),
+        params: pursuit_experiments::MethodParams {
+            mappo: tiny_mappo(),
+            dqn: tiny_dqn(),
+            ..Default::default()
+        },
+        training: pursuit_experiments::TrainingConfig {
+            layout,
+            ..Default::default()
+        },
+        ..Default::default()
+    }
+}
+
+fn lengths(results: &pursuit_experiments::RunResults) -> Vec<f64> {
+    results.cells.iter().map(|c| c.result.mean_length).collect()
+}
+
+/// `config` evaluated with its models loaded from the run folder `dir`
+/// (`--models`) instead of trained.
+fn run_with_models_from(
+    config: pursuit_experiments::ExperimentConfig,
+    dir: &std::path::Path,
+) -> pursuit_experiments::RunResults {
+    let mut loaded = pursuit_experiments::ExperimentConfig {
+        training: pursuit_experiments::TrainingConfig {
+            models: Some(dir.to_path_buf()),
+            ..Default::default()
+        },
+        ..config
+    }
+    .validate()
+    .unwrap();
+    let trained =
+        pursuit_experiments::train_learned(&mut loaded, &Count(Default::default())).unwrap();
+    assert!(trained.is_empty(), "loaded, not trained");
+    pursuit_experiments::run(&loaded, &pursuit_experiments::Silent).unwrap()
+}
+
 #[test]
 fn a_training_folder_is_reused_and_serves_only_its_shape() {
     let dir = temp("train");
@@ -227,23 +286,13 @@ fn bad_ablation_configurations_name_the_key() {
 #[test]
 fn the_grid_trains_learned_methods_per_cell_and_resumes() {
     let dir = temp("grid");
-    let config = pursuit_experiments::ExperimentConfig {
-        rules: small_rules(),
-        spiders: vec![1, 2],
-        flies: vec![1],
-        methods: vec!["closest".into(), "mappo".into()],
-        episodes: 10,
-        out: dir.clone(),
-        params: pursuit_experiments::MethodParams {
-            mappo: tiny_mappo(),
-            ..Default::default()
-        },
-        training: pursuit_experiments::TrainingConfig {
-            layout: pursuit_experiments::Layout::PerCell,
-            ..Default::default()
-        },
-        ..Default::default()
-    };
+    let config = learned_grid(
+        &dir,
+        vec![1, 2],
+        vec![1],
+        &["closest", "mappo"],
+        pursuit_experiments::Layout::PerCell,
+    );
     let mut experiment = config.validate().unwrap();
     let Err(err) = pursuit_experiments::run(&experiment, &pursuit_experiments::Silent) else {
         panic!("mappo has no models yet");
@@ -261,50 +310,23 @@ fn the_grid_trains_learned_methods_per_cell_and_resumes() {
         pursuit_experiments::train_learned(&mut again, &Count(Default::default())).unwrap();
     assert!(trainings.iter().all(|t| t.trained.reused));
     // Loading from the run folder instead of training serves the same cells.
-    let mut loaded = pursuit_experiments::ExperimentConfig {
-        training: pursuit_experiments::TrainingConfig {
-            models: Some(dir.clone()),
-            ..Default::default()
-        },
-        ..config
-    }
-    .validate()
-    .unwrap();
-    assert!(
-        pursuit_experiments::train_learned(&mut loaded, &Count(Default::default()))
-            .unwrap()
-            .is_empty()
+    assert_eq!(
+        lengths(&run_with_models_from(config, &dir)),
+        lengths(&results)
     );
-    let reloaded = pursuit_experiments::run(&loaded, &pursuit_experiments::Silent).unwrap();
-    let lengths = |r: &pursuit_experiments::RunResults| -> Vec<f64> {
-        r.cells.iter().map(|c| c.result.mean_length).collect()
-    };
-    assert_eq!(lengths(&reloaded), lengths(&results));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn per_spider_count_trains_one_model_per_spider_count_for_every_fly_count() {
     let dir = temp("per-n");
-    let config = pursuit_experiments::ExperimentConfig {
-        rules: small_rules(),
-        spiders: vec![1, 2],
-        flies: vec![1, 2, 3],
-        methods: vec!["mappo".into(), "dqn".into()],
-        reference: "mappo".into(),
-        episodes: 5,
-        out: dir.clone(),
-        params: pursuit_experiments::MethodParams {
-            mappo: tiny_mappo(),
-            dqn: tiny_dqn(),
-            ..Default::default()
-        },
-        training: pursuit_experiments::TrainingConfig {
-            layout: pursuit_experiments::Layout::PerSpiderCount,
-            ..Default::default()
-        },
-        ..Default::default()
-    };
+    let config = learned_grid(
+        &dir,
+        vec![1, 2],
+        vec![1, 2, 3],
+        &["mappo", "dqn"],
+        pursuit_experiments::Layout::PerSpiderCount,
+    );
     let mut experiment = config.validate().unwrap();
     let trainings =
         pursuit_experiments::train_learned(&mut experiment, &Count(Default::default())).unwrap();
@@ -327,21 +349,10 @@ fn per_spider_count_trains_one_model_per_spider_count_for_every_fly_count() {
     let results = pursuit_experiments::run(&experiment, &pursuit_experiments::Silent).unwrap();
     assert_eq!(results.cells.len(), 12);
     // A run folder serves `--models`: each learner finds its own models.
-    let mut loaded = pursuit_experiments::ExperimentConfig {
-        training: pursuit_experiments::TrainingConfig {
-            models: Some(dir.clone()),
-            ..Default::default()
-        },
-        ..config
-    }
-    .validate()
-    .unwrap();
-    pursuit_experiments::train_learned(&mut loaded, &Count(Default::default())).unwrap();
-    let again = pursuit_experiments::run(&loaded, &pursuit_experiments::Silent).unwrap();
-    let lengths = |r: &pursuit_experiments::RunResults| -> Vec<f64> {
-        r.cells.iter().map(|c| c.result.mean_length).collect()
-    };
-    assert_eq!(lengths(&again), lengths(&results));
+    assert_eq!(
+        lengths(&run_with_models_from(config, &dir)),
+        lengths(&results)
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -350,24 +361,14 @@ fn trainings_do_not_depend_on_the_thread_count() {
     let run = |threads: usize| {
         let dir = temp(&format!("threads-{threads}"));
         let config = pursuit_experiments::ExperimentConfig {
-            rules: small_rules(),
-            spiders: vec![1, 2],
-            flies: vec![1, 2],
-            methods: vec!["mappo".into(), "dqn".into()],
-            reference: "mappo".into(),
-            episodes: 8,
             threads,
-            out: dir.clone(),
-            params: pursuit_experiments::MethodParams {
-                mappo: tiny_mappo(),
-                dqn: tiny_dqn(),
-                ..Default::default()
-            },
-            training: pursuit_experiments::TrainingConfig {
-                layout: pursuit_experiments::Layout::PerCell,
-                ..Default::default()
-            },
-            ..Default::default()
+            ..learned_grid(
+                &dir,
+                vec![1, 2],
+                vec![1, 2],
+                &["mappo", "dqn"],
+                pursuit_experiments::Layout::PerCell,
+            )
         };
         let mut experiment = config.validate().unwrap();
         let trainings =
@@ -378,9 +379,8 @@ fn trainings_do_not_depend_on_the_thread_count() {
             .map(|t| t.trained.curve.iter().map(|p| p.without_timing()).collect())
             .collect();
         let results = pursuit_experiments::run(&experiment, &pursuit_experiments::Silent).unwrap();
-        let lengths: Vec<f64> = results.cells.iter().map(|c| c.result.mean_length).collect();
         std::fs::remove_dir_all(&dir).unwrap();
-        (curves, lengths)
+        (curves, lengths(&results))
     };
     assert_eq!(run(1), run(3));
 }

@@ -5,19 +5,15 @@ use std::path::PathBuf;
 use pursuit_env::EnvError;
 use thiserror::Error;
 
-use crate::dqn::DqnParamsError;
-use crate::mappo::MappoParamsError;
+use crate::common::params::ParamsError;
 
 /// Everything that can go wrong when training, saving, loading or serving a
 /// learned policy.
 #[derive(Debug, Error)]
 pub enum LearnError {
-    /// The configuration was rejected; the message names the key.
+    /// A learner's configuration was rejected; the message names the key.
     #[error(transparent)]
-    Params(#[from] MappoParamsError),
-    /// A DQN configuration was rejected; the message names the key.
-    #[error(transparent)]
-    DqnParams(#[from] DqnParamsError),
+    Params(#[from] ParamsError),
     /// The environment rejected a scenario, an observation setting or a step.
     #[error(transparent)]
     Env(#[from] EnvError),

@@ -1,15 +1,20 @@
 //! Model folders, shared by the learners: `model.bpk` (Burn's burnpack
-//! weights) beside `model.toml` (a learner's own description type), and the
-//! rule that decides whether a model can serve a scenario.
+//! weights) beside `model.toml` (a [`ModelSpec`]: the training
+//! configuration and the scenario shape), so a model can be loaded without
+//! knowing how it was trained, and the rule that decides whether a model
+//! can serve a scenario.
 
 use std::path::{Path, PathBuf};
 
 use burn::module::Module;
-use pursuit_env::{Rules, Scenario};
-use serde::Serialize;
-use serde::de::DeserializeOwned;
+use pursuit_env::{Observer, Rules, Scenario};
+use serde::{Deserialize, Serialize};
 
+use super::params::LearnerParams;
 use crate::error::LearnError;
+
+/// Version of the model-folder layout written by this crate.
+pub const FORMAT: u32 = 1;
 
 /// The weights file inside a model folder.
 pub const WEIGHTS_FILE: &str = "model.bpk";
@@ -39,29 +44,6 @@ pub(crate) fn save<M: Module>(
         })
 }
 
-/// Reads `dir/model.toml` and checks its layout version against `format`
-/// (read through `version`).
-pub(crate) fn read_spec<S: DeserializeOwned>(
-    dir: &Path,
-    format: u32,
-    version: impl Fn(&S) -> u32,
-) -> Result<S, LearnError> {
-    let path = dir.join(SPEC_FILE);
-    let text = std::fs::read_to_string(&path).map_err(|source| missing_or_io(&path, source))?;
-    let spec: S = toml::from_str(&text).map_err(|e| LearnError::ModelToml {
-        path: path.clone(),
-        message: e.to_string(),
-    })?;
-    let found = version(&spec);
-    if found != format {
-        return Err(LearnError::ModelToml {
-            path,
-            message: format!("format {found} is not {format}, the one this crate reads"),
-        });
-    }
-    Ok(spec)
-}
-
 /// Loads `dir/model.bpk` into `zeros` (a module of the saved shape).
 pub(crate) fn load_weights<M: Module>(dir: &Path, zeros: M) -> Result<M, LearnError> {
     let weights = dir.join(WEIGHTS_FILE);
@@ -76,61 +58,118 @@ pub(crate) fn load_weights<M: Module>(dir: &Path, zeros: M) -> Result<M, LearnEr
         })
 }
 
-/// What a model was trained on, as far as serving other scenarios goes.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Trained<'a> {
-    /// Spiders of the training scenario.
+/// What a model folder's `model.toml` holds: enough to rebuild a learner's
+/// networks (`C` is its configuration) and to decide which scenarios the
+/// model can serve.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSpec<C> {
+    /// Layout version ([`FORMAT`]).
+    pub format: u32,
+    /// Spiders of the training scenario (a model serves only this count).
     pub spiders: usize,
     /// Flies of the training scenario.
     pub flies: usize,
-    /// Fly slots of the observation.
+    /// Fly slots of the observation: the model serves up to this many flies.
     pub max_flies: usize,
-    /// The training rules.
-    pub rules: &'a Rules,
-    /// What the model holds per spider, in words ("actor input").
-    pub per_spider: &'static str,
+    /// Seed of the training run.
+    pub seed: u64,
+    /// The training rules; a served scenario needs the same grid and actions.
+    pub rules: Rules,
+    /// The training configuration (its `obs.max_flies` resolved).
+    pub config: C,
 }
 
-/// Whether a model trained on `trained` can serve `scenario`: the same
-/// spider count, grid and action set, and no more flies than its fly slots.
-/// Other rules (collisions, capture, time limit) may differ: the
-/// observations mean the same under them.
-pub(crate) fn check_serves(trained: Trained<'_>, scenario: &Scenario) -> Result<(), LearnError> {
-    let (a, b) = (trained.rules, scenario.rules());
-    let why = if scenario.spiders() != trained.spiders {
-        Some(format!(
-            "it has one {} per spider for {} spiders, not {}",
-            trained.per_spider,
-            trained.spiders,
-            scenario.spiders()
-        ))
-    } else if scenario.flies() > trained.max_flies {
-        Some(format!(
-            "{} flies exceed its {} fly slots (max_flies)",
-            scenario.flies(),
-            trained.max_flies
-        ))
-    } else if (a.width, a.height) != (b.width, b.height) {
-        Some(format!(
-            "it learned a {}×{} grid, not {}×{}",
-            a.width, a.height, b.width, b.height
-        ))
-    } else if a.action_count() != b.action_count() {
-        Some(format!(
-            "it chooses among {} actions, these rules have {}",
-            a.action_count(),
-            b.action_count()
-        ))
-    } else {
-        None
-    };
-    match why {
-        None => Ok(()),
-        Some(why) => Err(LearnError::Incompatible {
-            trained: describe(trained.spiders, trained.flies, a),
-            requested: describe(scenario.spiders(), scenario.flies(), b),
-            why,
-        }),
+impl<C: LearnerParams> ModelSpec<C> {
+    /// The description of a model trained with `config` on `scenario`.
+    pub fn new(config: &C, scenario: &Scenario, seed: u64) -> ModelSpec<C> {
+        let max_flies = config.obs().slots_for(scenario.flies(), config.fly_mix());
+        let mut config = config.clone();
+        config.obs_mut().max_flies = Some(max_flies);
+        ModelSpec {
+            format: FORMAT,
+            spiders: scenario.spiders(),
+            flies: scenario.flies(),
+            max_flies,
+            seed,
+            rules: *scenario.rules(),
+            config,
+        }
+    }
+
+    /// The training scenario.
+    pub fn scenario(&self) -> Result<Scenario, LearnError> {
+        Ok(Scenario::new(self.rules, self.spiders, self.flies)?)
+    }
+
+    /// An observer of `scenario` with the model's observation layout.
+    pub fn observer(&self, scenario: Scenario) -> Result<Observer, LearnError> {
+        Ok(Observer::new(scenario, self.config.obs().to_obs_config())?)
+    }
+
+    /// Whether the model can serve `scenario`: the same spider count, grid
+    /// and action set, and no more flies than its fly slots. Other rules
+    /// (collisions, capture, time limit) may differ: the observations mean
+    /// the same under them.
+    pub fn check(&self, scenario: &Scenario) -> Result<(), LearnError> {
+        let (a, b) = (&self.rules, scenario.rules());
+        let why = if scenario.spiders() != self.spiders {
+            Some(format!(
+                "it has one {} per spider for {} spiders, not {}",
+                C::PER_SPIDER,
+                self.spiders,
+                scenario.spiders()
+            ))
+        } else if scenario.flies() > self.max_flies {
+            Some(format!(
+                "{} flies exceed its {} fly slots (max_flies)",
+                scenario.flies(),
+                self.max_flies
+            ))
+        } else if (a.width, a.height) != (b.width, b.height) {
+            Some(format!(
+                "it learned a {}×{} grid, not {}×{}",
+                a.width, a.height, b.width, b.height
+            ))
+        } else if a.action_count() != b.action_count() {
+            Some(format!(
+                "it chooses among {} actions, these rules have {}",
+                a.action_count(),
+                b.action_count()
+            ))
+        } else {
+            None
+        };
+        match why {
+            None => Ok(()),
+            Some(why) => Err(LearnError::Incompatible {
+                trained: describe(self.spiders, self.flies, a),
+                requested: describe(scenario.spiders(), scenario.flies(), b),
+                why,
+            }),
+        }
+    }
+
+    /// Reads `dir/model.toml`, checking its layout version and, since it may
+    /// have been edited by hand, its configuration.
+    pub(crate) fn read(dir: &Path) -> Result<ModelSpec<C>, LearnError> {
+        let path = dir.join(SPEC_FILE);
+        let text = std::fs::read_to_string(&path).map_err(|source| missing_or_io(&path, source))?;
+        let spec: ModelSpec<C> = toml::from_str(&text).map_err(|e| LearnError::ModelToml {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
+        if spec.format != FORMAT {
+            return Err(LearnError::ModelToml {
+                path,
+                message: format!(
+                    "format {} is not {FORMAT}, the one this crate reads",
+                    spec.format
+                ),
+            });
+        }
+        spec.config.validate()?;
+        Ok(spec)
     }
 }
 

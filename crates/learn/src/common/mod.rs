@@ -1,7 +1,7 @@
 //! Pieces every learner shares: backends, networks, vectorised
 //! environments, the rollout buffer (MAPPO) and the replay buffer (DQN),
-//! GAE, gradient clipping, seeds, observation switches, model folders and
-//! learning curves.
+//! GAE, gradient clipping, seeds, observation switches, configuration
+//! checks, model folders and learning curves.
 
 pub mod backend;
 pub mod buffer;
@@ -11,6 +11,7 @@ pub mod folder;
 pub mod gae;
 pub mod network;
 pub mod obs;
+pub mod params;
 pub mod replay;
 pub mod seed;
 pub mod vec_env;

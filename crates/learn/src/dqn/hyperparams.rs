@@ -10,6 +10,9 @@ use super::errors::DqnParamsError;
 use crate::common::backend::Backend;
 use crate::common::network::Activation;
 use crate::common::obs::ObsSwitches;
+use crate::common::params::{
+    self, LearnerParams, Shared, Valid, at_least_one, positive, require, unit, widths,
+};
 
 /// Every DQN setting; see the module documentation. The paper gives none
 /// of DQN's values; the defaults are common DQN practice (Stable-Baselines3's
@@ -118,23 +121,9 @@ impl Default for DqnConfig {
 }
 
 /// A configuration that passed [`DqnConfig::check`]; read it through `Deref`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ValidDqnConfig(DqnConfig);
+pub type ValidDqnConfig = Valid<DqnConfig>;
 
-impl std::ops::Deref for ValidDqnConfig {
-    type Target = DqnConfig;
-
-    fn deref(&self) -> &DqnConfig {
-        &self.0
-    }
-}
-
-impl ValidDqnConfig {
-    /// The configuration itself.
-    pub fn get(&self) -> &DqnConfig {
-        &self.0
-    }
-
+impl Valid<DqnConfig> {
     /// Parses and checks a TOML configuration.
     pub fn from_toml(text: &str) -> Result<ValidDqnConfig, DqnParamsError> {
         DqnConfig::from_toml(text)?.check()
@@ -165,120 +154,58 @@ impl ValidDqnConfig {
 impl DqnConfig {
     /// Parses a TOML configuration without checking its values.
     pub fn from_toml(text: &str) -> Result<DqnConfig, DqnParamsError> {
-        toml::from_str(text).map_err(|e| DqnParamsError::Toml(e.to_string()))
+        params::from_toml(text)
     }
 
     /// The configuration as TOML.
     pub fn to_toml(&self) -> String {
-        toml::to_string(self).expect("a DQN configuration serialises")
+        params::to_toml(self)
     }
 
     /// Checks every value; the error names the first offending key.
     pub fn check(self) -> Result<ValidDqnConfig, DqnParamsError> {
-        let c = &self;
-        let positive = |x: f64| x.is_finite() && x > 0.0;
-        let unit = |x: f32| x.is_finite() && (0.0..=1.0).contains(&x);
-        let non_negative = |x: f32| x.is_finite() && x >= 0.0;
-        require(
-            "learning_rate",
-            c.learning_rate,
-            positive(c.learning_rate),
-            "a finite number > 0",
-        )?;
-        require("gamma", c.gamma, unit(c.gamma), "in [0, 1]")?;
-        require(
-            "buffer_size",
-            c.buffer_size,
-            c.buffer_size >= 1,
-            "at least 1",
-        )?;
-        require("batch_size", c.batch_size, c.batch_size >= 1, "at least 1")?;
-        require(
-            "train_every",
-            c.train_every,
-            c.train_every >= 1,
-            "at least 1",
-        )?;
-        require(
-            "target_update",
-            c.target_update,
-            c.target_update >= 1,
-            "at least 1",
-        )?;
-        require("eps_start", c.eps_start, unit(c.eps_start), "in [0, 1]")?;
-        require("eps_end", c.eps_end, unit(c.eps_end), "in [0, 1]")?;
-        require(
-            "exploration_fraction",
-            c.exploration_fraction,
-            unit(c.exploration_fraction),
-            "in [0, 1]",
-        )?;
-        require(
-            "total_steps",
-            c.total_steps,
-            c.total_steps >= 1,
-            "at least 1",
-        )?;
-        require("envs", c.envs, c.envs >= 1, "at least 1")?;
+        self.validate()?;
+        Ok(Valid(self))
+    }
+}
+
+impl LearnerParams for DqnConfig {
+    const LEARNER: &'static str = "DQN";
+    const PER_SPIDER: &'static str = "Q-network";
+
+    fn shared(&self) -> Shared<'_> {
+        Shared {
+            learning_rate: self.learning_rate,
+            gamma: self.gamma,
+            envs: self.envs,
+            total_steps: self.total_steps,
+            max_grad_norm: self.max_grad_norm,
+            reward_scale: self.reward_scale,
+            obs: &self.obs,
+            fly_mix: &self.fly_mix,
+        }
+    }
+
+    fn obs_mut(&mut self) -> &mut ObsSwitches {
+        &mut self.obs
+    }
+
+    fn validate_own(&self) -> Result<(), DqnParamsError> {
+        let c = self;
+        at_least_one("buffer_size", c.buffer_size)?;
+        at_least_one("batch_size", c.batch_size)?;
+        at_least_one("train_every", c.train_every)?;
+        at_least_one("target_update", c.target_update)?;
+        unit("eps_start", c.eps_start)?;
+        unit("eps_end", c.eps_end)?;
+        unit("exploration_fraction", c.exploration_fraction)?;
         require(
             "steps_per_point",
             c.steps_per_point,
             c.steps_per_point >= 1 && c.steps_per_point.is_multiple_of(c.envs as u64),
             "a positive multiple of `envs`",
         )?;
-        require(
-            "hidden",
-            format!("{:?}", c.hidden),
-            c.hidden.iter().all(|&w| w >= 1),
-            "a list of widths ≥ 1",
-        )?;
-        require(
-            "huber_delta",
-            c.huber_delta,
-            positive(f64::from(c.huber_delta)),
-            "a finite number > 0",
-        )?;
-        require(
-            "max_grad_norm",
-            c.max_grad_norm,
-            non_negative(c.max_grad_norm),
-            "a finite number ≥ 0 (0: no clipping)",
-        )?;
-        require(
-            "reward_scale",
-            c.reward_scale,
-            positive(f64::from(c.reward_scale)),
-            "a finite number > 0",
-        )?;
-        require(
-            "obs.max_flies",
-            format!("{:?}", c.obs.max_flies),
-            c.obs.max_flies != Some(0),
-            "at least 1 (or unset)",
-        )?;
-        require(
-            "fly_mix",
-            format!("{:?}", c.fly_mix),
-            c.obs.accepts_mix(&c.fly_mix),
-            "a list of fly counts ≥ 1, none above `obs.max_flies`",
-        )?;
-        Ok(ValidDqnConfig(self))
-    }
-}
-
-fn require(
-    key: &'static str,
-    value: impl std::fmt::Display,
-    ok: bool,
-    expected: &'static str,
-) -> Result<(), DqnParamsError> {
-    if ok {
-        Ok(())
-    } else {
-        Err(DqnParamsError::Invalid {
-            key,
-            value: value.to_string(),
-            expected,
-        })
+        widths("hidden", &c.hidden)?;
+        positive("huber_delta", c.huber_delta)
     }
 }

@@ -5,18 +5,13 @@
 use std::path::Path;
 
 use burn::tensor::{Device, Tensor, TensorData};
-use pursuit_env::{Observer, Rules, Scenario};
-use serde::{Deserialize, Serialize};
 
 use super::hyperparams::DqnConfig;
-use crate::common::folder::{self, Trained};
+use crate::common::folder;
 use crate::common::network::{BankShape, SlotEncoder, SlotLayout, SlotMlp};
 use crate::error::LearnError;
 
-pub use crate::common::folder::{SPEC_FILE, WEIGHTS_FILE};
-
-/// Version of the DQN model-folder layout written by this crate.
-pub const FORMAT: u32 = 1;
+pub use crate::common::folder::{FORMAT, SPEC_FILE, WEIGHTS_FILE};
 
 /// The shapes of the Q-network bank, derived from a [`ModelSpec`].
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -42,55 +37,10 @@ impl QShape {
     }
 }
 
-/// What a model folder's `model.toml` holds: enough to rebuild the networks
-/// and to decide which scenarios the model can serve.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ModelSpec {
-    /// Layout version ([`FORMAT`]).
-    pub format: u32,
-    /// Spiders of the training scenario (a model serves only this count).
-    pub spiders: usize,
-    /// Flies of the training scenario.
-    pub flies: usize,
-    /// Fly slots of the observation: the model serves up to this many flies.
-    pub max_flies: usize,
-    /// Seed of the training run.
-    pub seed: u64,
-    /// The training rules; a served scenario needs the same grid and actions.
-    pub rules: Rules,
-    /// The training configuration (its `obs.max_flies` resolved).
-    pub config: DqnConfig,
-}
+/// What a model folder's `model.toml` holds (see [`folder::ModelSpec`]).
+pub type ModelSpec = folder::ModelSpec<DqnConfig>;
 
 impl ModelSpec {
-    /// The description of a model trained with `config` on `scenario`.
-    pub fn new(config: &DqnConfig, scenario: &Scenario, seed: u64) -> ModelSpec {
-        let max_flies = config.obs.slots_for(scenario.flies(), &config.fly_mix);
-        let mut config = config.clone();
-        config.obs.max_flies = Some(max_flies);
-        ModelSpec {
-            format: FORMAT,
-            spiders: scenario.spiders(),
-            flies: scenario.flies(),
-            max_flies,
-            seed,
-            rules: *scenario.rules(),
-            config,
-        }
-    }
-
-    /// The training scenario.
-    pub fn scenario(&self) -> Result<Scenario, LearnError> {
-        Ok(Scenario::new(self.rules, self.spiders, self.flies)?)
-    }
-
-    /// An observer of `scenario` with the model's observation layout (its
-    /// local encoding is what the networks read).
-    pub fn observer(&self, scenario: Scenario) -> Result<Observer, LearnError> {
-        Ok(Observer::new(scenario, self.config.obs.to_obs_config())?)
-    }
-
     /// The network shapes.
     pub fn shape(&self) -> Result<QShape, LearnError> {
         let observer = self.observer(self.scenario()?)?;
@@ -132,20 +82,6 @@ impl ModelSpec {
             obs_len,
         })
     }
-
-    /// Whether the model can serve `scenario`: the same spider count, grid
-    /// and action set, and no more flies than its fly slots. Other rules
-    /// (collisions, capture, time limit) may differ.
-    pub fn check(&self, scenario: &Scenario) -> Result<(), LearnError> {
-        let trained = Trained {
-            spiders: self.spiders,
-            flies: self.flies,
-            max_flies: self.max_flies,
-            rules: &self.rules,
-            per_spider: "Q-network",
-        };
-        folder::check_serves(trained, scenario)
-    }
 }
 
 /// A trained DQN model: the Q-network bank on a plain (inference) device
@@ -168,14 +104,14 @@ impl DqnModel {
 
     /// Loads a model folder on the backend its configuration names.
     pub fn load(dir: impl AsRef<Path>) -> Result<DqnModel, LearnError> {
-        let spec = read_spec(dir.as_ref())?;
+        let spec = ModelSpec::read(dir.as_ref())?;
         let device = spec.config.backend.device();
         load_with(dir.as_ref(), spec, &device)
     }
 
     /// Loads a model folder onto `device` (a plain device).
     pub fn load_on(dir: impl AsRef<Path>, device: &Device) -> Result<DqnModel, LearnError> {
-        let spec = read_spec(dir.as_ref())?;
+        let spec = ModelSpec::read(dir.as_ref())?;
         load_with(dir.as_ref(), spec, device)
     }
 
@@ -193,13 +129,6 @@ pub(crate) fn q_values(net: &SlotMlp, obs: &[f32], dims: [usize; 3], device: &De
         .into_data()
         .try_into_vec::<f32>()
         .expect("f32 network outputs")
-}
-
-fn read_spec(dir: &Path) -> Result<ModelSpec, LearnError> {
-    let spec: ModelSpec = folder::read_spec(dir, FORMAT, |s: &ModelSpec| s.format)?;
-    // A hand-edited description must still be a valid configuration.
-    spec.config.clone().check()?;
-    Ok(spec)
 }
 
 fn load_with(dir: &Path, spec: ModelSpec, device: &Device) -> Result<DqnModel, LearnError> {

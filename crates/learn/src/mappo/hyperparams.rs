@@ -10,6 +10,9 @@ use super::errors::MappoParamsError;
 use crate::common::backend::Backend;
 use crate::common::network::Activation;
 pub use crate::common::obs::ObsSwitches;
+use crate::common::params::{
+    self, LearnerParams, Shared, Valid, at_least_one, non_negative, positive, require, unit, widths,
+};
 
 /// One actor per spider or one for all.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -144,23 +147,9 @@ impl Default for MappoConfig {
 }
 
 /// A configuration that passed [`MappoConfig::check`]; read it through `Deref`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ValidMappoConfig(MappoConfig);
+pub type ValidMappoConfig = Valid<MappoConfig>;
 
-impl std::ops::Deref for ValidMappoConfig {
-    type Target = MappoConfig;
-
-    fn deref(&self) -> &MappoConfig {
-        &self.0
-    }
-}
-
-impl ValidMappoConfig {
-    /// The configuration itself.
-    pub fn get(&self) -> &MappoConfig {
-        &self.0
-    }
-
+impl Valid<MappoConfig> {
     /// Parses and checks a TOML configuration.
     pub fn from_toml(text: &str) -> Result<ValidMappoConfig, MappoParamsError> {
         MappoConfig::from_toml(text)?.check()
@@ -182,119 +171,62 @@ impl ValidMappoConfig {
 impl MappoConfig {
     /// Parses a TOML configuration without checking its values.
     pub fn from_toml(text: &str) -> Result<MappoConfig, MappoParamsError> {
-        toml::from_str(text).map_err(|e| MappoParamsError::Toml(e.to_string()))
+        params::from_toml(text)
     }
 
     /// The configuration as TOML.
     pub fn to_toml(&self) -> String {
-        toml::to_string(self).expect("a MAPPO configuration serialises")
+        params::to_toml(self)
     }
 
     /// Checks every value; the error names the first offending key.
     pub fn check(self) -> Result<ValidMappoConfig, MappoParamsError> {
-        let c = &self;
-        let positive = |x: f64| x.is_finite() && x > 0.0;
-        let unit = |x: f32| x.is_finite() && (0.0..=1.0).contains(&x);
-        let non_negative = |x: f32| x.is_finite() && x >= 0.0;
-        require(
-            "learning_rate",
-            c.learning_rate,
-            positive(c.learning_rate),
-            "a finite number > 0",
-        )?;
-        require(
-            "clip",
-            c.clip,
-            positive(f64::from(c.clip)),
-            "a finite number > 0",
-        )?;
-        require("gamma", c.gamma, unit(c.gamma), "in [0, 1]")?;
-        require("gae_lambda", c.gae_lambda, unit(c.gae_lambda), "in [0, 1]")?;
-        require("envs", c.envs, c.envs >= 1, "at least 1")?;
+        self.validate()?;
+        Ok(Valid(self))
+    }
+}
+
+impl LearnerParams for MappoConfig {
+    const LEARNER: &'static str = "MAPPO";
+    const PER_SPIDER: &'static str = "actor input";
+
+    fn shared(&self) -> Shared<'_> {
+        Shared {
+            learning_rate: self.learning_rate,
+            gamma: self.gamma,
+            envs: self.envs,
+            total_steps: self.total_steps,
+            max_grad_norm: self.max_grad_norm,
+            reward_scale: self.reward_scale,
+            obs: &self.obs,
+            fly_mix: &self.fly_mix,
+        }
+    }
+
+    fn obs_mut(&mut self) -> &mut ObsSwitches {
+        &mut self.obs
+    }
+
+    fn validate_own(&self) -> Result<(), MappoParamsError> {
+        let c = self;
+        positive("clip", c.clip)?;
+        unit("gae_lambda", c.gae_lambda)?;
         require(
             "steps_per_update",
             c.steps_per_update,
             c.steps_per_update >= c.envs && c.steps_per_update.is_multiple_of(c.envs),
             "a positive multiple of `envs`",
         )?;
-        require("epochs", c.epochs, c.epochs >= 1, "at least 1")?;
+        at_least_one("epochs", c.epochs)?;
         require(
             "minibatch",
             c.minibatch,
             (1..=c.steps_per_update).contains(&c.minibatch),
             "between 1 and `steps_per_update`",
         )?;
-        require(
-            "total_steps",
-            c.total_steps,
-            c.total_steps >= 1,
-            "at least 1",
-        )?;
-        require(
-            "actor_hidden",
-            format!("{:?}", c.actor_hidden),
-            c.actor_hidden.iter().all(|&w| w >= 1),
-            "a list of widths ≥ 1",
-        )?;
-        require(
-            "critic_hidden",
-            format!("{:?}", c.critic_hidden),
-            c.critic_hidden.iter().all(|&w| w >= 1),
-            "a list of widths ≥ 1",
-        )?;
-        require(
-            "entropy_coef",
-            c.entropy_coef,
-            non_negative(c.entropy_coef),
-            "a finite number ≥ 0",
-        )?;
-        require(
-            "value_coef",
-            c.value_coef,
-            positive(f64::from(c.value_coef)),
-            "a finite number > 0",
-        )?;
-        require(
-            "max_grad_norm",
-            c.max_grad_norm,
-            non_negative(c.max_grad_norm),
-            "a finite number ≥ 0 (0: no clipping)",
-        )?;
-        require(
-            "reward_scale",
-            c.reward_scale,
-            positive(f64::from(c.reward_scale)),
-            "a finite number > 0",
-        )?;
-        require(
-            "obs.max_flies",
-            format!("{:?}", c.obs.max_flies),
-            c.obs.max_flies != Some(0),
-            "at least 1 (or unset)",
-        )?;
-        require(
-            "fly_mix",
-            format!("{:?}", c.fly_mix),
-            c.obs.accepts_mix(&c.fly_mix),
-            "a list of fly counts ≥ 1, none above `obs.max_flies`",
-        )?;
-        Ok(ValidMappoConfig(self))
-    }
-}
-
-fn require(
-    key: &'static str,
-    value: impl std::fmt::Display,
-    ok: bool,
-    expected: &'static str,
-) -> Result<(), MappoParamsError> {
-    if ok {
-        Ok(())
-    } else {
-        Err(MappoParamsError::Invalid {
-            key,
-            value: value.to_string(),
-            expected,
-        })
+        widths("actor_hidden", &c.actor_hidden)?;
+        widths("critic_hidden", &c.critic_hidden)?;
+        non_negative("entropy_coef", c.entropy_coef)?;
+        positive("value_coef", c.value_coef)
     }
 }

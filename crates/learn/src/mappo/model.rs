@@ -7,17 +7,14 @@ use std::path::Path;
 
 use burn::module::Module;
 use burn::tensor::{Device, Tensor};
-use pursuit_env::{Observer, Rules, Scenario, SimRng};
-use serde::{Deserialize, Serialize};
+use pursuit_env::SimRng;
 
 use super::hyperparams::{ActorSharing, Credit, MappoConfig};
-use crate::common::folder::{self, Trained};
+use crate::common::folder;
 use crate::common::network::{BankShape, MlpBank, SlotEncoder, SlotLayout, SlotMlp};
 use crate::error::LearnError;
 
-pub use crate::common::folder::{SPEC_FILE, WEIGHTS_FILE};
-/// Version of the model-folder layout written by this crate.
-pub const FORMAT: u32 = 1;
+pub use crate::common::folder::{FORMAT, SPEC_FILE, WEIGHTS_FILE};
 
 /// The actors: one bank of `N` networks (or of one shared network), each
 /// an optional fly-slot encoder (`fly_encoder`) followed by a perceptron
@@ -98,55 +95,10 @@ impl MappoNet {
     }
 }
 
-/// What a model folder's `model.toml` holds: enough to rebuild the networks
-/// and to decide which scenarios the model can serve.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ModelSpec {
-    /// Layout version ([`FORMAT`]).
-    pub format: u32,
-    /// Spiders of the training scenario (a model serves only this count).
-    pub spiders: usize,
-    /// Flies of the training scenario.
-    pub flies: usize,
-    /// Fly slots of the observation: the model serves up to this many flies.
-    pub max_flies: usize,
-    /// Seed of the training run.
-    pub seed: u64,
-    /// The training rules; a served scenario needs the same grid and actions.
-    pub rules: Rules,
-    /// The training configuration (its `obs.max_flies` resolved).
-    pub config: MappoConfig,
-}
+/// What a model folder's `model.toml` holds (see [`folder::ModelSpec`]).
+pub type ModelSpec = folder::ModelSpec<MappoConfig>;
 
 impl ModelSpec {
-    /// The description of a model trained with `config` on `scenario`.
-    pub fn new(config: &MappoConfig, scenario: &Scenario, seed: u64) -> ModelSpec {
-        let most = config.fly_mix.iter().copied().max().unwrap_or(0);
-        let max_flies = config.obs.max_flies.unwrap_or(scenario.flies().max(most));
-        let mut config = config.clone();
-        config.obs.max_flies = Some(max_flies);
-        ModelSpec {
-            format: FORMAT,
-            spiders: scenario.spiders(),
-            flies: scenario.flies(),
-            max_flies,
-            seed,
-            rules: *scenario.rules(),
-            config,
-        }
-    }
-
-    /// The training scenario.
-    pub fn scenario(&self) -> Result<Scenario, LearnError> {
-        Ok(Scenario::new(self.rules, self.spiders, self.flies)?)
-    }
-
-    /// An observer of `scenario` with the model's observation layout.
-    pub fn observer(&self, scenario: Scenario) -> Result<Observer, LearnError> {
-        Ok(Observer::new(scenario, self.config.obs.to_obs_config())?)
-    }
-
     /// The network shapes.
     pub fn shape(&self) -> Result<NetShape, LearnError> {
         let observer = self.observer(self.scenario()?)?;
@@ -203,21 +155,6 @@ impl ModelSpec {
             spiders: self.spiders,
         })
     }
-
-    /// Whether the model can serve `scenario`: the same spider count, grid
-    /// and action set, and no more flies than its fly slots. Other rules
-    /// (collisions, capture, time limit) may differ: the actor's input means
-    /// the same under them.
-    pub fn check(&self, scenario: &Scenario) -> Result<(), LearnError> {
-        let trained = Trained {
-            spiders: self.spiders,
-            flies: self.flies,
-            max_flies: self.max_flies,
-            rules: &self.rules,
-            per_spider: "actor input",
-        };
-        folder::check_serves(trained, scenario)
-    }
 }
 
 /// A trained MAPPO model: the networks on a plain (inference) device and
@@ -240,14 +177,14 @@ impl MappoModel {
 
     /// Loads a model folder on the backend its configuration names.
     pub fn load(dir: impl AsRef<Path>) -> Result<MappoModel, LearnError> {
-        let spec = read_spec(dir.as_ref())?;
+        let spec = ModelSpec::read(dir.as_ref())?;
         let device = spec.config.backend.device();
         load_with(dir.as_ref(), spec, &device)
     }
 
     /// Loads a model folder onto `device` (a plain device).
     pub fn load_on(dir: impl AsRef<Path>, device: &Device) -> Result<MappoModel, LearnError> {
-        let spec = read_spec(dir.as_ref())?;
+        let spec = ModelSpec::read(dir.as_ref())?;
         load_with(dir.as_ref(), spec, device)
     }
 
@@ -255,13 +192,6 @@ impl MappoModel {
     pub fn device(&self) -> Device {
         self.net.critic.layers[0].weight.val().device()
     }
-}
-
-fn read_spec(dir: &Path) -> Result<ModelSpec, LearnError> {
-    let spec: ModelSpec = folder::read_spec(dir, FORMAT, |s: &ModelSpec| s.format)?;
-    // A hand-edited description must still be a valid configuration.
-    spec.config.clone().check()?;
-    Ok(spec)
 }
 
 fn load_with(dir: &Path, spec: ModelSpec, device: &Device) -> Result<MappoModel, LearnError> {

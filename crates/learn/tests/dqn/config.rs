@@ -42,7 +42,7 @@ fn check(text: &str, key: &str) {
         Err(e @ DqnParamsError::Invalid { .. }) => {
             assert!(e.to_string().contains(&format!("`{key}`")), "{e}")
         }
-        Err(e @ DqnParamsError::Toml(_)) => assert!(e.to_string().contains(key), "{e}"),
+        Err(e @ DqnParamsError::Toml { .. }) => assert!(e.to_string().contains(key), "{e}"),
         Ok(_) => panic!("{text:?} was accepted"),
     }
 }

@@ -5,20 +5,13 @@ mod config;
 mod loss;
 mod model;
 mod replay;
+#[path = "../support/mod.rs"]
+mod support;
 mod training;
 
-use pursuit_env::{Rules, Scenario};
-use pursuit_learn::dqn::{DqnConfig, ValidDqnConfig};
+pub use support::scenario;
 
-/// `spiders × flies` under the `paper` rules on a `side × side` grid.
-pub fn scenario(side: u16, spiders: usize, flies: usize) -> Scenario {
-    let rules = Rules {
-        width: side,
-        height: side,
-        ..Rules::default()
-    };
-    Scenario::new(rules, spiders, flies).expect("a valid scenario")
-}
+use pursuit_learn::dqn::{DqnConfig, ValidDqnConfig};
 
 /// A configuration small enough for tests: `total_steps` environment steps
 /// on 8 environments, exploring for the first half, with a small buffer,

@@ -2,18 +2,14 @@
 
 use std::path::PathBuf;
 
-use pursuit_env::{Action, Policy, Scenario, SimRng, State};
 use pursuit_learn::LearnError;
 use pursuit_learn::dqn::{self, DqnModel, DqnPolicy};
-use rand::SeedableRng;
 
+use super::support::{self, actions};
 use super::{scenario, small_config};
 
-/// A fresh, empty folder under the system's temporary directory.
 fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("pursuit-dqn-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
+    support::temp_dir("dqn", name)
 }
 
 fn trained(max_flies: Option<usize>) -> DqnModel {
@@ -22,20 +18,6 @@ fn trained(max_flies: Option<usize>) -> DqnModel {
     let (model, _) =
         dqn::train(&config.check().unwrap(), scenario(5, 2, 3), 8, &mut |_| {}).unwrap();
     model
-}
-
-fn actions(policy: &mut DqnPolicy, states: u64) -> Vec<[Action; 2]> {
-    let scenario = scenario(5, 2, 3);
-    let mut world = SimRng::seed_from_u64(11);
-    let mut rng = SimRng::seed_from_u64(12);
-    (0..states)
-        .map(|_| {
-            let state = State::random(&scenario, &mut world);
-            let mut actions = [Action::Up; 2];
-            policy.act(&scenario, &state, &mut rng, &mut actions);
-            actions
-        })
-        .collect()
 }
 
 #[test]
@@ -74,40 +56,17 @@ fn a_description_with_a_foreign_key_is_refused() {
 
 #[test]
 fn missing_files_are_errors_naming_the_path() {
-    let dir = temp_dir("missing");
-    match DqnModel::load(&dir) {
-        Err(LearnError::MissingModel { path }) => assert_eq!(path, dir.join("model.toml")),
-        other => panic!("{other:?}"),
-    }
-    trained(None).save(&dir).unwrap();
-    std::fs::remove_file(dir.join("model.bpk")).unwrap();
-    let error = DqnModel::load(&dir).unwrap_err();
-    assert!(matches!(&error, LearnError::MissingModel { path } if *path == dir.join("model.bpk")));
-    std::fs::remove_dir_all(&dir).unwrap();
+    support::assert_missing_files_are_named(
+        &temp_dir("missing"),
+        |dir| DqnModel::load(dir).map(drop),
+        |dir| trained(None).save(dir).unwrap(),
+    );
 }
 
 #[test]
 fn a_model_refuses_scenarios_it_cannot_serve() {
     let model = trained(Some(5));
-    let refuse = |s: Scenario, needle: &str| match model.policy(&s) {
-        Err(e @ LearnError::Incompatible { .. }) => {
-            assert!(e.to_string().contains(needle), "{e}")
-        }
-        Err(e) => panic!("unexpected error {e}"),
-        Ok(_) => panic!("served {s:?}"),
-    };
-    refuse(scenario(5, 3, 3), "Q-network per spider");
-    refuse(scenario(5, 2, 6), "max_flies");
-    refuse(scenario(6, 2, 3), "grid");
-    let mut stay = *scenario(5, 2, 3).rules();
-    stay.stay = true;
-    refuse(Scenario::new(stay, 2, 3).unwrap(), "actions");
-    for flies in [1, 3, 5] {
-        assert!(model.policy(&scenario(5, 2, flies)).is_ok());
-    }
-    let mut longer = *scenario(5, 2, 3).rules();
-    longer.max_steps = 900;
-    assert!(model.policy(&Scenario::new(longer, 2, 3).unwrap()).is_ok());
+    support::assert_serves_only_what_it_can(|s| model.policy(s).map(drop), "Q-network");
 }
 
 #[test]

@@ -43,7 +43,7 @@ fn check(text: &str, key: &str) {
         Err(e @ MappoParamsError::Invalid { .. }) => {
             assert!(e.to_string().contains(&format!("`{key}`")), "{e}")
         }
-        Err(e @ MappoParamsError::Toml(_)) => assert!(e.to_string().contains(key), "{e}"),
+        Err(e @ MappoParamsError::Toml { .. }) => assert!(e.to_string().contains(key), "{e}"),
         Ok(_) => panic!("{text:?} was accepted"),
     }
 }

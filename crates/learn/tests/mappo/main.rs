@@ -6,20 +6,13 @@ mod gae;
 mod loss;
 mod model;
 mod plumbing;
+#[path = "../support/mod.rs"]
+mod support;
 mod training;
 
-use pursuit_env::{Rules, Scenario};
-use pursuit_learn::mappo::{MappoConfig, ValidMappoConfig};
+pub use support::scenario;
 
-/// `spiders × flies` under the `paper` rules on a `side × side` grid.
-pub fn scenario(side: u16, spiders: usize, flies: usize) -> Scenario {
-    let rules = Rules {
-        width: side,
-        height: side,
-        ..Rules::default()
-    };
-    Scenario::new(rules, spiders, flies).expect("a valid scenario")
-}
+use pursuit_learn::mappo::{MappoConfig, ValidMappoConfig};
 
 /// A configuration small enough for tests: `total_steps` environment steps
 /// in updates of 256, with a learning rate raised to learn in few updates.

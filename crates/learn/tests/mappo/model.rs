@@ -2,18 +2,14 @@
 
 use std::path::PathBuf;
 
-use pursuit_env::{Action, Policy, SimRng, State};
+use pursuit_learn::common::network::Activation;
 use pursuit_learn::mappo::{self, MappoConfig, MappoModel, MappoPolicy, Sampling};
-use pursuit_learn::{LearnError, common::network::Activation};
-use rand::SeedableRng;
 
+use super::support::{self, actions};
 use super::{scenario, small_config};
 
-/// A fresh, empty folder under the system's temporary directory.
 fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("pursuit-learn-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
+    support::temp_dir("mappo", name)
 }
 
 fn trained(max_flies: Option<usize>) -> MappoModel {
@@ -23,20 +19,6 @@ fn trained(max_flies: Option<usize>) -> MappoModel {
     let (model, _) =
         mappo::train(&config.check().unwrap(), scenario(5, 2, 3), 8, &mut |_| {}).unwrap();
     model
-}
-
-fn actions(policy: &mut MappoPolicy, states: u64) -> Vec<[Action; 2]> {
-    let scenario = scenario(5, 2, 3);
-    let mut world = SimRng::seed_from_u64(11);
-    let mut rng = SimRng::seed_from_u64(12);
-    (0..states)
-        .map(|_| {
-            let state = State::random(&scenario, &mut world);
-            let mut actions = [Action::Up; 2];
-            policy.act(&scenario, &state, &mut rng, &mut actions);
-            actions
-        })
-        .collect()
 }
 
 #[test]
@@ -78,53 +60,19 @@ fn greedy_and_stochastic_policies_differ_only_in_sampling() {
 
 #[test]
 fn missing_files_are_errors_naming_the_path() {
-    let dir = temp_dir("missing");
-    match MappoModel::load(&dir) {
-        Err(LearnError::MissingModel { path }) => assert_eq!(path, dir.join("model.toml")),
-        other => panic!("{other:?}"),
-    }
-    trained(None).save(&dir).unwrap();
-    std::fs::remove_file(dir.join("model.bpk")).unwrap();
-    let error = MappoModel::load(&dir).unwrap_err();
-    assert!(matches!(&error, LearnError::MissingModel { path } if *path == dir.join("model.bpk")));
-    assert!(error.to_string().contains("model.bpk"), "{error}");
-    std::fs::remove_dir_all(&dir).unwrap();
+    support::assert_missing_files_are_named(
+        &temp_dir("missing"),
+        |dir| MappoModel::load(dir).map(drop),
+        |dir| trained(None).save(dir).unwrap(),
+    );
 }
 
 #[test]
 fn a_model_refuses_scenarios_it_cannot_serve() {
     let model = trained(Some(5));
-    let refuse = |s: pursuit_env::Scenario, needle: &str| match model.policy(&s, Sampling::Greedy) {
-        Err(e @ LearnError::Incompatible { .. }) => {
-            assert!(e.to_string().contains(needle), "{e}")
-        }
-        Err(e) => panic!("unexpected error {e}"),
-        Ok(_) => panic!("served {s:?}"),
-    };
-    refuse(scenario(5, 3, 3), "spiders");
-    refuse(scenario(5, 2, 6), "max_flies");
-    refuse(scenario(6, 2, 3), "grid");
-    let mut stay = *scenario(5, 2, 3).rules();
-    stay.stay = true;
-    refuse(pursuit_env::Scenario::new(stay, 2, 3).unwrap(), "actions");
-    // Fewer flies, or up to max_flies, are served.
-    for flies in [1, 3, 5] {
-        assert!(
-            model
-                .policy(&scenario(5, 2, flies), Sampling::Greedy)
-                .is_ok()
-        );
-    }
-    // Other rules may differ.
-    let mut longer = *scenario(5, 2, 3).rules();
-    longer.max_steps = 900;
-    assert!(
-        model
-            .policy(
-                &pursuit_env::Scenario::new(longer, 2, 3).unwrap(),
-                Sampling::Greedy
-            )
-            .is_ok()
+    support::assert_serves_only_what_it_can(
+        |s| model.policy(s, Sampling::Greedy).map(drop),
+        "actor input",
     );
 }
 

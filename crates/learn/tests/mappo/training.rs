@@ -1,30 +1,12 @@
 //! Short training runs: learning beats chance, seeds fix everything, and
 //! early stopping stops.
 
-use pursuit_env::{Policy, Scenario, Status};
+use pursuit_env::Policy;
 use pursuit_heuristics::Heuristic;
 use pursuit_learn::mappo::{self, ActorSharing, Credit, MappoConfig, Sampling};
 
+use super::support::{self, mean_length};
 use super::{scenario, small_config};
-
-/// Mean episode length of `policy` over `episodes` resets (seeds `0..`).
-fn mean_length(scenario: &Scenario, policy: &mut dyn Policy, episodes: u64) -> f64 {
-    let mut total = 0u64;
-    for seed in 0..episodes {
-        let mut env = pursuit_env::Env::new(*scenario, 1000 + seed);
-        let mut rng = rng(seed);
-        let mut actions = vec![pursuit_env::Action::Up; scenario.spiders()];
-        policy.reset(scenario);
-        loop {
-            policy.act(scenario, env.state(), &mut rng, &mut actions);
-            if env.step(&actions).unwrap().status != Status::Running {
-                break;
-            }
-        }
-        total += u64::from(env.state().t);
-    }
-    total as f64 / episodes as f64
-}
 
 #[test]
 fn a_short_run_beats_the_random_policy_on_one_spider_and_one_fly() {
@@ -117,16 +99,7 @@ fn early_stopping_ends_a_run_whose_reward_stopped_improving() {
     .check()
     .unwrap();
     let (_, curve) = mappo::train(&config, scenario(3, 1, 1), 5, &mut |_| {}).unwrap();
-    let last = curve.last().unwrap().steps;
-    assert!(last < 200_000, "ran to the budget");
-    // It stopped exactly `patience` steps after the best point.
-    let best = curve
-        .iter()
-        .filter_map(|p| p.mean_reward.map(|r| (r, p.steps)))
-        .fold((f32::NEG_INFINITY, 0), |best, (r, s)| {
-            if r > best.0 { (r, s) } else { best }
-        });
-    assert_eq!(last - best.1, 1024);
+    support::assert_stopped_early(&curve, 1024, 200_000);
 }
 
 #[test]
