@@ -44,6 +44,9 @@ fn the_smoke_configuration_writes_a_complete_run_folder() {
     assert_eq!(reloaded.rules.resolve(), smoke.rules.resolve());
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(report.contains("## Paired comparison against `closest`"));
+    // Of the paper's methods only Rollout runs here: no figure of them alone.
+    assert!(files.written.iter().any(|f| f.ends_with("fig2_length.svg")));
+    assert!(!dir.join("fig2_paper.png").exists());
     // 1 × 1 and 2 × 1 are small enough to solve exactly; 1 × 3 and 2 × 3 are not.
     assert!(report.contains("## Optimality gap"));
     let solved: Vec<_> = json.optima.iter().map(|o| (o.spiders, o.flies)).collect();

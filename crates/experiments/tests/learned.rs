@@ -348,6 +348,13 @@ fn per_spider_count_trains_one_model_per_spider_count_for_every_fly_count() {
     assert!(dir.join("models/dqn/1x1-3/model/model.toml").is_file());
     let results = pursuit_experiments::run(&experiment, &pursuit_experiments::Silent).unwrap();
     assert_eq!(results.cells.len(), 12);
+    // With two of the paper's methods the run folder draws them alone too.
+    let files = pursuit_experiments::write_run(&dir, &experiment, &results, 0.0).unwrap();
+    for name in ["fig2_paper.png", "fig2_paper.svg", "fig2_length.png"] {
+        assert!(files.written.iter().any(|f| f.ends_with(name)), "{name}");
+    }
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("(fig2_paper.png)"), "{report}");
     // A run folder serves `--models`: each learner finds its own models.
     assert_eq!(
         lengths(&run_with_models_from(config, &dir)),
