@@ -27,7 +27,7 @@ enum Command {
     /// Evaluate every method on a grid of cells and write a run folder
     /// (results, report, figures).
     Experiments(experiments::ExperimentsArgs),
-    /// Train a learner (MAPPO) on one cell and write its model and learning curve.
+    /// Train a learner (MAPPO or DQN) on one cell and write its model and learning curve.
     Train(train::TrainArgs),
     /// Train MAPPO with each reward scheme on 4 spiders × 10 flies and write
     /// Table I and Fig. 3.

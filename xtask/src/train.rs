@@ -53,7 +53,7 @@ pub struct TrainArgs {
     /// Burn backend (ndarray, flex; default: the configuration's, ndarray).
     #[arg(long, value_parser = cli::kebab::<Backend>)]
     backend: Option<Backend>,
-    /// The training folder (default: `runs/train/<method>-<N>x<M>-<reward>-s<seed>`).
+    /// The training folder (default: runs/train/METHOD-NxM-REWARD-sSEED).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Episodes of the greedy evaluation after training, beside `closest`
