@@ -36,7 +36,10 @@ pub use learners::{
 };
 pub use method::{BUILTIN, Method, MethodError, MethodParams, builtin};
 pub use output::{OutputError, RunFiles, write_run};
-pub use report::{Gap, PairedDiff, ResultsFile, csv, gaps, markdown, paired_lengths};
+pub use report::{
+    Gap, PairedDiff, ResultsFile, TrainingRecord, csv, gaps, markdown, paired_lengths,
+    training_records,
+};
 pub use runner::{CellOutcome, Optimum, Progress, RunResults, Silent, rules_label, run};
 pub use stats::{Estimate, Z95};
 pub use training::{

@@ -74,6 +74,7 @@ pub fn write_run(
         paired: paired.clone(),
         optima: results.optima.clone(),
         gaps: crate::report::gaps(results),
+        trainings: crate::report::training_records(experiment),
     };
     put(
         "results.json",

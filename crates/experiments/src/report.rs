@@ -106,7 +106,7 @@ pub fn gaps(results: &RunResults) -> Vec<Gap> {
 }
 
 /// `results.json`: every cell's record, every paired comparison, the exact
-/// optima and the optimality gaps.
+/// optima, the optimality gaps and the learned methods' trainings.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ResultsFile {
     /// One record per method × cell.
@@ -117,6 +117,55 @@ pub struct ResultsFile {
     pub optima: Vec<crate::Optimum>,
     /// Optimality gaps on the solved cells.
     pub gaps: Vec<Gap>,
+    /// The trainings behind the learned methods (empty without them).
+    #[serde(default)]
+    pub trainings: Vec<TrainingRecord>,
+}
+
+/// One training of a run, as `results.json` records it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrainingRecord {
+    /// The learned method.
+    pub method: String,
+    /// Spiders of the model.
+    pub spiders: usize,
+    /// The fly counts it was trained on.
+    pub flies: Vec<usize>,
+    /// Environment steps trained.
+    pub steps: u64,
+    /// Wall time of the training in seconds (of the original run when reused).
+    pub wall_seconds: f64,
+    /// Whether this run found the training done and loaded it.
+    pub reused: bool,
+    /// Mean length of the last training episodes (the curve's last point).
+    pub final_mean_length: Option<f32>,
+    /// The training folder.
+    pub folder: std::path::PathBuf,
+}
+
+/// The records of `experiment`'s trainings.
+pub fn training_records(experiment: &Experiment) -> Vec<TrainingRecord> {
+    experiment
+        .trainings
+        .iter()
+        .map(|t| {
+            let last = t.trained.curve.last();
+            TrainingRecord {
+                method: t.method.clone(),
+                spiders: t.scenario.spiders(),
+                flies: if t.fly_mix.is_empty() {
+                    vec![t.scenario.flies()]
+                } else {
+                    t.fly_mix.clone()
+                },
+                steps: last.map_or(0, |p| p.steps),
+                wall_seconds: t.trained.wall_seconds,
+                reused: t.trained.reused,
+                final_mean_length: last.and_then(|p| p.mean_length),
+                folder: t.dir.clone(),
+            }
+        })
+        .collect()
 }
 
 /// The records as CSV, one row per method × cell, with a header.

@@ -355,6 +355,23 @@ fn per_spider_count_trains_one_model_per_spider_count_for_every_fly_count() {
     }
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(report.contains("(fig2_paper.png)"), "{report}");
+    let json: pursuit_experiments::ResultsFile =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
+    let recorded: Vec<_> = json
+        .trainings
+        .iter()
+        .map(|t| (t.method.as_str(), t.spiders, t.flies.clone(), t.reused))
+        .collect();
+    assert_eq!(
+        recorded,
+        [
+            ("mappo", 1, vec![1, 2, 3], false),
+            ("mappo", 2, vec![1, 2, 3], false),
+            ("dqn", 1, vec![1, 2, 3], false),
+            ("dqn", 2, vec![1, 2, 3], false)
+        ]
+    );
+    assert!(json.trainings.iter().all(|t| t.steps > 0));
     // A run folder serves `--models`: each learner finds its own models.
     assert_eq!(
         lengths(&run_with_models_from(config, &dir)),
