@@ -12,12 +12,14 @@ use pursuit_learn::Backend;
 use pursuit_learn::dqn::DqnConfig;
 use pursuit_learn::mappo::MappoConfig;
 
+use crate::cli;
+
 /// Arguments of `cargo xtask bench-train`.
 #[derive(Args)]
 pub struct BenchTrainArgs {
     /// The learner: mappo or dqn.
-    #[arg(long, default_value = "mappo")]
-    method: String,
+    #[arg(long, default_value = "mappo", value_parser = cli::learner)]
+    method: Learner,
     /// Spiders of the cell.
     #[arg(long, default_value_t = 4)]
     spiders: usize,
@@ -39,13 +41,15 @@ fn cpu_seconds() -> Option<f64> {
 
 /// Runs the command.
 pub fn run(args: &BenchTrainArgs) -> Result<()> {
-    let learner = Learner::from_name(&args.method)
-        .with_context(|| format!("--method {:?}: the learners are mappo and dqn", args.method))?;
+    let learner = args.method;
     let scenario = Scenario::paper(args.spiders, args.flies)
         .with_context(|| format!("{} spiders × {} flies", args.spiders, args.flies))?;
     println!(
         "{} on {}×{} (paper rules), {} environment steps per backend, default hyper-parameters, no early stopping",
-        args.method, args.spiders, args.flies, args.steps
+        args.method.name(),
+        args.spiders,
+        args.flies,
+        args.steps
     );
     let dir = std::env::temp_dir().join(format!("pursuit-bench-train-{}", std::process::id()));
     let mut first: Option<f64> = None;

@@ -34,6 +34,12 @@ pub fn scheme(s: &str) -> Result<pursuit_reward::Scheme, String> {
         .ok_or_else(|| format!("unknown reward {s:?}: expected hungarian, closest or baseline"))
 }
 
+/// A learner by name (mappo, dqn).
+pub fn learner(s: &str) -> Result<pursuit_experiments::Learner, String> {
+    pursuit_experiments::Learner::from_name(s)
+        .ok_or_else(|| format!("unknown learner {s:?}: expected mappo or dqn"))
+}
+
 /// A list of counts: `3`, `1,2,4`, `1-10` or a mix such as `1-3,8`.
 pub fn counts(spec: &str) -> Result<Vec<usize>> {
     let mut out = Vec::new();

@@ -22,8 +22,8 @@ use crate::cli;
 #[derive(Args)]
 pub struct TrainArgs {
     /// The learner: mappo or dqn.
-    #[arg(long, default_value = "mappo")]
-    method: String,
+    #[arg(long, default_value = "mappo", value_parser = cli::learner)]
+    method: Learner,
     /// Spiders of the cell.
     #[arg(long, default_value_t = 4)]
     spiders: usize,
@@ -89,8 +89,7 @@ macro_rules! apply {
 
 /// The learner's configuration: the file (or the defaults) with the flags applied.
 fn learner_config(args: &TrainArgs) -> Result<LearnerConfig> {
-    let learner = Learner::from_name(&args.method)
-        .with_context(|| format!("--method {:?}: the learners are mappo and dqn", args.method))?;
+    let learner = args.method;
     let text = match &args.config {
         Some(path) => Some(
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?,
@@ -138,7 +137,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from(format!(
             "runs/train/{}-{}x{}-{}-s{}",
-            args.method,
+            args.method.name(),
             args.spiders,
             args.flies,
             scheme.name(),
@@ -157,7 +156,12 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         .expect("static template")
         .progress_chars("=> "),
     );
-    bar.set_prefix(format!("{} {}×{}", args.method, args.spiders, args.flies));
+    bar.set_prefix(format!(
+        "{} {}×{}",
+        args.method.name(),
+        args.spiders,
+        args.flies
+    ));
     let trained = train_cell(&out, &spec, &mut |point| show(&bar, point))?;
     bar.finish_and_clear();
     let last = trained
@@ -188,7 +192,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     );
     println!("wrote {} (model in {}/)", out.display(), MODEL_DIR);
     if args.eval > 0 {
-        evaluate_against_closest(&args.method, &out, &scenario, args.eval)?;
+        evaluate_against_closest(args.method, &out, &scenario, args.eval)?;
     }
     Ok(())
 }
@@ -210,14 +214,18 @@ fn opt(value: Option<f32>) -> String {
 /// Greedy evaluation of the new model beside `closest` on the experiment
 /// runner's default evaluation seed.
 fn evaluate_against_closest(
-    name: &str,
+    learner: Learner,
     out: &std::path::Path,
     scenario: &Scenario,
     episodes: u64,
 ) -> Result<()> {
     const SEED: u64 = 2024;
-    let learner = Learner::from_name(name).context("a learner")?;
-    let learned = LearnedMethod::load(name, learner, &[out.join(MODEL_DIR)], Sampling::Greedy)?;
+    let learned = LearnedMethod::load(
+        learner.name(),
+        learner,
+        &[out.join(MODEL_DIR)],
+        Sampling::Greedy,
+    )?;
     let closest = builtin("closest", &Default::default())?;
     let reward = RewardConfig::default();
     for method in [&learned as &dyn Method, closest.as_ref()] {

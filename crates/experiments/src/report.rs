@@ -319,30 +319,30 @@ fn training(md: &mut String, experiment: &Experiment) {
         "| method | spiders × flies trained on | steps | training time | steps/s | last 100 training episodes: mean length | reused |"
     );
     let _ = writeln!(md, "|---|---|---|---|---|---|---|");
-    for t in &experiment.trainings {
-        let last = t.trained.curve.last();
-        let steps = last.map_or(0, |p| p.steps);
+    let records = training_records(experiment);
+    for t in &records {
+        let flies = match t.flies.as_slice() {
+            [first, .., last] => format!("{first}–{last}"),
+            [only] => only.to_string(),
+            [] => "–".into(),
+        };
         let _ = writeln!(
             md,
-            "| {} | {}×{} | {steps} | {:.0} s | {:.0} | {} | {} |",
+            "| {} | {}×{flies} | {} | {:.0} s | {:.0} | {} | {} |",
             t.method,
-            t.scenario.spiders(),
-            match t.fly_mix.as_slice() {
-                [first, .., last] => format!("{first}–{last}"),
-                _ => t.scenario.flies().to_string(),
-            },
-            t.trained.wall_seconds,
-            steps as f64 / t.trained.wall_seconds.max(1e-9),
-            last.and_then(|p| p.mean_length)
+            t.spiders,
+            t.steps,
+            t.wall_seconds,
+            t.steps as f64 / t.wall_seconds.max(1e-9),
+            t.final_mean_length
                 .map_or("–".into(), |l| format!("{l:.2}")),
-            if t.trained.reused { "yes" } else { "no" }
+            if t.reused { "yes" } else { "no" }
         );
     }
-    let total: f64 = experiment
-        .trainings
+    let total: f64 = records
         .iter()
-        .filter(|t| !t.trained.reused)
-        .map(|t| t.trained.wall_seconds)
+        .filter(|t| !t.reused)
+        .map(|t| t.wall_seconds)
         .sum();
     let _ = writeln!(
         md,

@@ -121,8 +121,7 @@ impl RolloutBuffer {
                 } else {
                     &bootstrap[env * k..(env + 1) * k]
                 };
-                let next: Vec<f32> = next.to_vec();
-                self.next_values[at..at + k].copy_from_slice(&next);
+                self.next_values[at..at + k].copy_from_slice(next);
             }
         }
     }

@@ -11,6 +11,7 @@ use pursuit_env::{Observer, Rules, Scenario};
 use serde::{Deserialize, Serialize};
 
 use super::params::LearnerParams;
+use super::vec_env::VecEnv;
 use crate::error::LearnError;
 
 /// Version of the model-folder layout written by this crate.
@@ -105,6 +106,20 @@ impl<C: LearnerParams> ModelSpec<C> {
     /// An observer of `scenario` with the model's observation layout.
     pub fn observer(&self, scenario: Scenario) -> Result<Observer, LearnError> {
         Ok(Observer::new(scenario, self.config.obs().to_obs_config())?)
+    }
+
+    /// The training environments of this model's run: `envs` copies of its
+    /// scenario, with its fly mix, observation layout and reward.
+    pub(crate) fn vec_env(&self, seed: u64) -> Result<VecEnv, LearnError> {
+        let shared = self.config.shared();
+        VecEnv::with_fly_counts(
+            self.scenario()?,
+            shared.fly_mix,
+            shared.obs.to_obs_config(),
+            *shared.reward,
+            shared.envs,
+            seed,
+        )
     }
 
     /// Whether the model can serve `scenario`: the same spider count, grid

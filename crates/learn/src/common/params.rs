@@ -5,6 +5,7 @@
 
 use std::fmt::Display;
 
+use pursuit_reward::RewardConfig;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use thiserror::Error;
@@ -123,6 +124,8 @@ pub struct Shared<'a> {
     pub obs: &'a ObsSwitches,
     /// Fly counts of the training environments.
     pub fly_mix: &'a [usize],
+    /// Reward scheme and weights trained on.
+    pub reward: &'a RewardConfig,
 }
 
 impl Shared<'_> {

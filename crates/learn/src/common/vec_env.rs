@@ -51,6 +51,19 @@ struct Slot {
     reward: f32,
 }
 
+impl Slot {
+    /// Writes this copy's (number `e` of `envs`) local observations into
+    /// their agent-major rows of `out` (`[N, E, local_len]`).
+    fn write_local(&self, e: usize, envs: usize, out: &mut [f32]) {
+        let len = self.observer.local_len();
+        for i in 0..self.scenario.spiders() {
+            let at = (i * envs + e) * len;
+            self.observer
+                .write_local(&self.state, i, &mut out[at..at + len]);
+        }
+    }
+}
+
 /// `E` environments of one scenario (optionally with a fly count per copy);
 /// see the module documentation.
 #[derive(Clone, Debug)]
@@ -190,14 +203,9 @@ impl VecEnv {
     /// and the flies, SPEC section 5's view for independent learners),
     /// agent-major (`[N, E, local_len]`).
     pub fn observe_local(&self, local: &mut [f32]) {
-        let len = self.observer.local_len();
         let envs = self.copies.len();
         for (e, copy) in self.copies.iter().enumerate() {
-            for i in 0..self.scenario.spiders() {
-                let at = (i * envs + e) * len;
-                copy.observer
-                    .write_local(&copy.state, i, &mut local[at..at + len]);
-            }
+            copy.write_local(e, envs, local);
         }
     }
 
@@ -293,14 +301,7 @@ impl VecEnv {
                         );
                     }
                     Final::Global(_) => {}
-                    Final::Local(out) => {
-                        let len = self.observer.local_len();
-                        for i in 0..n {
-                            let at = (i * envs + e) * len;
-                            copy.observer
-                                .write_local(&copy.state, i, &mut out[at..at + len]);
-                        }
-                    }
+                    Final::Local(out) => copy.write_local(e, envs, out),
                 }
                 self.reset(e);
             } else {

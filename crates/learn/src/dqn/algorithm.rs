@@ -133,14 +133,7 @@ impl<'a> Run<'a> {
         device: Device,
     ) -> Result<Run<'a>, LearnError> {
         let scenario = spec.scenario()?;
-        let venv = VecEnv::with_fly_counts(
-            scenario,
-            &spec.config.fly_mix,
-            spec.config.obs.to_obs_config(),
-            config.reward,
-            config.envs,
-            seed,
-        )?;
+        let venv = spec.vec_env(seed)?;
         let (n, e, len) = (scenario.spiders(), config.envs, shape.obs_len);
         let replay = ReplayBuffer::new(ReplayShape {
             capacity: config.buffer_size,

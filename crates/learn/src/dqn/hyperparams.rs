@@ -183,6 +183,7 @@ impl LearnerParams for DqnConfig {
             reward_scale: self.reward_scale,
             obs: &self.obs,
             fly_mix: &self.fly_mix,
+            reward: &self.reward,
         }
     }
 

@@ -108,14 +108,7 @@ impl<'a> Run<'a> {
         device: Device,
     ) -> Result<Run<'a>, LearnError> {
         let scenario = spec.scenario()?;
-        let venv = VecEnv::with_fly_counts(
-            scenario,
-            &spec.config.fly_mix,
-            spec.config.obs.to_obs_config(),
-            config.reward,
-            config.envs,
-            seed,
-        )?;
+        let venv = spec.vec_env(seed)?;
         let observer = venv.observer();
         let (n, e) = (scenario.spiders(), config.envs);
         let buffer = RolloutBuffer::new(BufferShape {

@@ -200,6 +200,7 @@ impl LearnerParams for MappoConfig {
             reward_scale: self.reward_scale,
             obs: &self.obs,
             fly_mix: &self.fly_mix,
+            reward: &self.reward,
         }
     }
 
