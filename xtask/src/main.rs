@@ -8,6 +8,7 @@ mod cli;
 mod eval;
 mod exact;
 mod experiments;
+mod test;
 mod train;
 
 use clap::{Parser, Subcommand};
@@ -37,6 +38,8 @@ enum Command {
     /// Solve a small scenario exactly (value iteration) and evaluate
     /// heuristics exactly.
     Exact(exact::ExactArgs),
+    /// Run every test suite of the project (what CI runs).
+    Test(test::TestArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -47,5 +50,6 @@ fn main() -> anyhow::Result<()> {
         Command::Train(args) => train::run(&args),
         Command::Ablation(args) => ablation::run(&args),
         Command::BenchTrain(args) => bench_train::run(&args),
+        Command::Test(args) => test::run(&args),
     }
 }
