@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use pursuit_experiments::{
-    AblationConfig, Progress, TrainProgress, Trained, run_ablation, write_ablation,
+    AblationConfig, Progress, TrainProgress, Trained, ablation_jobs, run_ablation, write_ablation,
 };
 use pursuit_learn::CurvePoint;
 
@@ -30,6 +30,9 @@ pub struct AblationArgs {
     /// The run folder.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Training seeds, comma-separated (each variant is trained once per seed).
+    #[arg(long, value_delimiter = ',')]
+    seeds: Option<Vec<u64>>,
 }
 
 /// One bar per variant's training, then one over evaluation episodes.
@@ -83,6 +86,9 @@ pub fn run(args: &AblationArgs) -> Result<()> {
     config.episodes = args.episodes.unwrap_or(config.episodes);
     config.threads = args.threads.unwrap_or(config.threads);
     config.out = args.out.clone().unwrap_or(config.out);
+    if let Some(seeds) = &args.seeds {
+        config.seeds = seeds.clone();
+    }
     let ablation = config.validate()?;
     let multi = MultiProgress::new();
     let style = ProgressStyle::with_template(
@@ -90,16 +96,16 @@ pub fn run(args: &AblationArgs) -> Result<()> {
     )
     .expect("static template")
     .progress_chars("=> ");
-    let training = ablation
-        .variants
+    let jobs = ablation_jobs(&ablation);
+    let training = jobs
         .iter()
-        .map(|(name, mappo)| {
+        .map(|(name, seed, mappo)| {
             let bar = multi.add(ProgressBar::new(mappo.total_steps).with_style(style.clone()));
-            bar.set_prefix(name.clone());
+            bar.set_prefix(format!("{name} s{seed}"));
             bar
         })
         .collect();
-    let methods = (ablation.variants.len() + config.baselines.len()) as u64;
+    let methods = (jobs.len() + config.baselines.len()) as u64;
     let evaluation =
         multi.add(ProgressBar::new(methods * config.episodes).with_style(style.clone()));
     evaluation.set_prefix("evaluation");
@@ -113,12 +119,14 @@ pub fn run(args: &AblationArgs) -> Result<()> {
     let wall = started.elapsed().as_secs_f64();
     bars.evaluation.finish_and_clear();
     let files = write_ablation(&config.out, &ablation, &results, wall)?;
-    println!("ablation in {wall:.1} s; Table I:");
-    for cell in &results.evaluation.cells {
-        let r = &cell.result;
+    println!("ablation in {wall:.1} s; Table I (learned: mean over seeds [95% interval over seeds]):");
+    let summaries = pursuit_experiments::seed_summaries(&results.evaluation, &config.statistics);
+    for s in &summaries {
         println!(
-            "  {:<16} length {:7.2} ± {:<5.2} reward {:8.2} ± {:.2}",
-            r.method, r.mean_length, r.ci95_length, r.mean_reward, r.ci95_reward
+            "  {:<16} length {:<24} reward {}",
+            s.method,
+            s.length.format(2),
+            s.reward.format(2)
         );
     }
     println!("wrote {}:", config.out.display());

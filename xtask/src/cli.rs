@@ -42,6 +42,11 @@ pub fn learner(s: &str) -> Result<pursuit_experiments::Learner, String> {
 
 /// A list of counts: `3`, `1,2,4`, `1-10` or a mix such as `1-3,8`.
 pub fn counts(spec: &str) -> Result<Vec<usize>> {
+    // Limits that keep a typo from allocating gigabytes before any check
+    // of the scenario runs: more values than any grid of this workspace
+    // would be evaluated on, or a count that no grid holds.
+    const MAX_VALUES: usize = 1000;
+    const MAX_COUNT: usize = 100_000;
     let mut out = Vec::new();
     for part in spec.split(',').map(str::trim) {
         let number = |s: &str| -> Result<usize> {
@@ -55,13 +60,25 @@ pub fn counts(spec: &str) -> Result<Vec<usize>> {
                 if lo > hi {
                     bail!("range {part:?} runs backwards");
                 }
+                if hi > MAX_COUNT || hi - lo >= MAX_VALUES {
+                    bail!(
+                        "range {part:?} is too large: at most {MAX_VALUES} values, each at most \
+                         {MAX_COUNT}"
+                    );
+                }
                 out.extend(lo..=hi);
             }
             None => out.push(number(part)?),
         }
+        if out.len() > MAX_VALUES || out.iter().any(|&n| n > MAX_COUNT) {
+            bail!("{spec:?} is too large: at most {MAX_VALUES} values, each at most {MAX_COUNT}");
+        }
     }
     if out.is_empty() {
         bail!("empty list {spec:?}");
+    }
+    if let Some(i) = (1..out.len()).find(|&i| out[..i].contains(&out[i])) {
+        bail!("{} is listed twice in {spec:?}", out[i]);
     }
     Ok(out)
 }
@@ -76,6 +93,13 @@ mod tests {
         assert_eq!(counts("1-3,8").unwrap(), [1, 2, 3, 8]);
         assert!(counts("3-1").is_err());
         assert!(counts("x").is_err());
+        let error = |spec: &str| counts(spec).unwrap_err().to_string();
+        assert!(error("1-4000000000").contains("too large"));
+        assert!(error("1-1000000").contains("too large"));
+        assert!(error("100001").contains("too large"));
+        assert!(error("1,1").contains("listed twice"));
+        assert!(error("1-3,2").contains("listed twice"));
+        assert_eq!(counts("1-1000").unwrap().len(), 1000);
     }
 
     #[test]

@@ -9,8 +9,8 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pursuit_experiments::{
-    CellResult, Experiment, ExperimentConfig, LEARNED, Progress, TrainProgress, Trained, run,
-    train_learned, write_run,
+    CellResult, Experiment, ExperimentConfig, Progress, TrainProgress, Trained, run,
+    train_learned, training_jobs, write_run,
 };
 use pursuit_learn::CurvePoint;
 
@@ -47,6 +47,9 @@ pub struct ExperimentsArgs {
     /// or one with a subfolder per learned method) instead of training.
     #[arg(long)]
     models: Option<PathBuf>,
+    /// Training seeds of the learned methods, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    seeds: Option<Vec<u64>>,
 }
 
 impl ExperimentsArgs {
@@ -78,6 +81,9 @@ impl ExperimentsArgs {
         config.out = self.out.clone().unwrap_or(config.out);
         if self.models.is_some() {
             config.training.models = self.models.clone();
+        }
+        if let Some(seeds) = &self.seeds {
+            config.training.seeds = seeds.clone();
         }
         Ok(config)
     }
@@ -119,7 +125,9 @@ impl TrainProgress for TrainingBar {
     }
 
     fn trained(&self, index: usize, trained: &Trained) {
-        self.point(index, trained.curve.last().expect("at least one update"));
+        if let Some(last) = trained.curve.last() {
+            self.point(index, last);
+        }
         let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
         self.bar
             .set_message(format!("trainings {done}/{}", self.steps.len()));
@@ -129,16 +137,23 @@ impl TrainProgress for TrainingBar {
 /// Trains (or loads) the learned methods' models, with a progress bar.
 fn train(experiment: &mut Experiment) -> Result<()> {
     let config = &experiment.config;
-    let learned = config
-        .methods
-        .iter()
-        .filter(|m| LEARNED.contains(&m.as_str()))
-        .count();
-    if learned == 0 {
+    if config.training.models.is_some() {
+        train_learned(experiment, &pursuit_experiments::Silent)?;
         return Ok(());
     }
-    let jobs = learned * experiment.scenarios.len();
-    let bar = ProgressBar::new(jobs as u64 * config.params.mappo.total_steps).with_style(
+    let planned = training_jobs(experiment)?;
+    if planned.is_empty() {
+        return Ok(());
+    }
+    let jobs = planned.len();
+    let budget: u64 = planned
+        .iter()
+        .map(|job| match job.method.as_str() {
+            "dqn" => config.params.dqn.total_steps,
+            _ => config.params.mappo.total_steps,
+        })
+        .sum();
+    let bar = ProgressBar::new(budget).with_style(
         ProgressStyle::with_template(
             "training [{bar:30}] {percent}% {elapsed} elapsed, ETA {eta} · {msg}",
         )
@@ -189,7 +204,7 @@ pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
     progress.bar.finish_and_clear();
     let files = write_run(&config.out, &experiment, &results, wall)?;
     println!(
-        "{} methods × {} cells × {} episodes in {wall:.1} s; wrote {}:",
+        "{} method runs × {} cells × {} episodes in {wall:.1} s; wrote {}:",
         experiment.methods.len(),
         experiment.scenarios.len(),
         config.episodes,

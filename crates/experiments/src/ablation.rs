@@ -22,13 +22,15 @@ use pursuit_reward::{RewardConfig, Scheme};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::config::{ConfigError, Experiment, ExperimentConfig, OptimumConfig};
+use crate::bootstrap::Bootstrap;
+use crate::config::{ConfigError, Experiment, ExperimentConfig, MethodRun, OptimumConfig};
 use crate::learned::LearnedMethod;
-use crate::learners::TrainingConfig;
-use crate::method::{Method, MethodParams, builtin};
+use crate::learners::{TrainingConfig, seed_dir};
+use crate::method::{MethodParams, builtin};
 use crate::output::OutputError;
-use crate::report::{PairedDiff, csv, paired_lengths};
+use crate::report::csv;
 use crate::runner::{Progress, RunResults, run};
+use crate::seeds::{PairedDiff, SeedSummary, paired_lengths, seed_summaries, summary_of};
 use crate::training::{
     LearnerConfig, TrainError, TrainProgress, TrainSpec, Trained, train_cell, write_curve,
 };
@@ -49,8 +51,8 @@ pub struct AblationConfig {
     pub variants: Vec<Scheme>,
     /// Built-in methods evaluated beside the variants on the same seeds.
     pub baselines: Vec<String>,
-    /// Training seed, the same for every variant.
-    pub seed: u64,
+    /// Training seeds: every variant is trained once per seed.
+    pub seeds: Vec<u64>,
     /// Evaluation episodes per method.
     pub episodes: u64,
     /// Evaluation seed: every method meets the same initial states.
@@ -66,6 +68,8 @@ pub struct AblationConfig {
     pub out: PathBuf,
     /// MAPPO's settings, shared by every variant except the reward scheme.
     pub mappo: MappoConfig,
+    /// How the seed-level intervals are resampled.
+    pub statistics: Bootstrap,
 }
 
 impl Default for AblationConfig {
@@ -80,7 +84,7 @@ impl Default for AblationConfig {
             flies: 10,
             variants: Scheme::ALL.into(),
             baselines: vec!["closest".into()],
-            seed: 1,
+            seeds: vec![1, 2, 3, 4, 5],
             episodes: 1000,
             eval_seed: 2024,
             sampling: Sampling::Greedy,
@@ -88,6 +92,7 @@ impl Default for AblationConfig {
             threads: 0,
             out: PathBuf::from("runs/ablation"),
             mappo: MappoConfig::default(),
+            statistics: Bootstrap::default(),
         }
     }
 }
@@ -161,6 +166,15 @@ impl AblationConfig {
         if self.episodes == 0 {
             return Err(invalid("episodes", "must be at least 1".into()));
         }
+        TrainingConfig {
+            seeds: self.seeds.clone(),
+            ..TrainingConfig::default()
+        }
+        .check()
+        .map_err(|e| invalid("seeds", e.to_string()))?;
+        if self.statistics.resamples == 0 {
+            return Err(invalid("statistics.resamples", "must be at least 1".into()));
+        }
         let mut variants = Vec::new();
         for &scheme in &self.variants {
             let mut mappo = self.mappo.clone();
@@ -194,10 +208,21 @@ pub trait AblationProgress: Progress + TrainProgress {}
 
 impl<T: Progress + TrainProgress> AblationProgress for T {}
 
+/// One training of an ablation: a variant with a seed.
+#[derive(Clone, Debug)]
+pub struct VariantTraining {
+    /// The variant's method name.
+    pub variant: String,
+    /// The training seed.
+    pub seed: u64,
+    /// The training.
+    pub trained: Trained,
+}
+
 /// The trainings and the evaluation of an ablation.
 pub struct AblationResults {
-    /// Per variant, in configuration order: its method name and training.
-    pub trainings: Vec<(String, Trained)>,
+    /// Per variant and seed, variants in configuration order: the training.
+    pub trainings: Vec<VariantTraining>,
     /// The evaluation of every variant and baseline on the cell.
     pub evaluation: RunResults,
 }
@@ -218,49 +243,75 @@ pub enum AblationError {
     Config(#[from] ConfigError),
 }
 
-/// Trains every variant (side by side, one per worker thread; a variant
-/// already trained in its folder under `config.out` is loaded instead) and
-/// evaluates all of them and the baselines on the same seeds.
+/// The trainings an ablation needs: every variant with every seed, in
+/// configuration order (variants-major).
+pub fn ablation_jobs(ablation: &Ablation) -> Vec<(String, u64, ValidMappoConfig)> {
+    ablation
+        .variants
+        .iter()
+        .flat_map(|(name, mappo)| {
+            ablation
+                .config
+                .seeds
+                .iter()
+                .map(move |&seed| (name.clone(), seed, mappo.clone()))
+        })
+        .collect()
+}
+
+/// Trains every variant with every seed (side by side, one per worker
+/// thread; a training already in its folder `<out>/<variant>/seed-<s>` is
+/// loaded instead) and evaluates all of them and the baselines on the same
+/// evaluation seeds.
 pub fn run_ablation(
     ablation: &Ablation,
     progress: &dyn AblationProgress,
 ) -> Result<AblationResults, AblationError> {
     let config = &ablation.config;
     let pool = crate::runner::pool(config.threads)?;
+    let jobs = ablation_jobs(ablation);
     let trainings = pool.install(|| {
-        ablation
-            .variants
-            .par_iter()
+        jobs.par_iter()
             .enumerate()
-            .map(|(index, (name, mappo))| {
+            .map(|(index, (name, seed, mappo))| {
                 let spec = TrainSpec {
                     learner: LearnerConfig::Mappo(mappo.clone()),
                     scenario: ablation.scenario,
-                    seed: config.seed,
+                    seed: *seed,
                 };
-                let trained = train_cell(&config.out.join(name), &spec, &mut |point| {
-                    progress.point(index, point)
-                })
-                .map_err(|source| AblationError::Train {
-                    variant: name.clone(),
-                    source,
-                })?;
+                let dir = seed_dir(&config.out.join(name), *seed);
+                let trained = train_cell(&dir, &spec, &mut |point| progress.point(index, point))
+                    .map_err(|source| AblationError::Train {
+                        variant: format!("{name} (seed {seed})"),
+                        source,
+                    })?;
                 progress.trained(index, &trained);
-                Ok((name.clone(), trained))
+                Ok(VariantTraining {
+                    variant: name.clone(),
+                    seed: *seed,
+                    trained,
+                })
             })
             .collect::<Result<Vec<_>, AblationError>>()
     })?;
-    let mut methods: Vec<Box<dyn Method>> = trainings
+    let mut methods: Vec<MethodRun> = trainings
         .iter()
-        .map(|(name, trained)| {
-            let models = vec![(config.out.join(name), trained.model.clone())];
-            Box::new(LearnedMethod::from_models(name, models, config.sampling)) as Box<dyn Method>
+        .map(|t| {
+            let models = vec![(config.out.join(&t.variant), t.trained.model.clone())];
+            let method = LearnedMethod::from_models(&t.variant, models, config.sampling);
+            MethodRun::learned(Box::new(method), t.seed)
         })
         .collect();
     for name in &config.baselines {
-        methods.push(builtin(name, &MethodParams::default()).map_err(ConfigError::from)?);
+        let method = builtin(name, &MethodParams::default()).map_err(ConfigError::from)?;
+        methods.push(MethodRun::planner(method));
     }
-    let names: Vec<String> = methods.iter().map(|m| m.name()).collect();
+    let mut names: Vec<String> = Vec::new();
+    for run in &methods {
+        if !names.contains(&run.name()) {
+            names.push(run.name());
+        }
+    }
     let experiment = Experiment {
         config: ExperimentConfig {
             name: config.name.clone(),
@@ -280,7 +331,11 @@ pub fn run_ablation(
                 enabled: false,
                 ..OptimumConfig::default()
             },
-            training: TrainingConfig::default(),
+            training: TrainingConfig {
+                seeds: config.seeds.clone(),
+                ..TrainingConfig::default()
+            },
+            statistics: config.statistics,
         },
         rules: *ablation.scenario.rules(),
         scenarios: vec![ablation.scenario],
@@ -294,10 +349,12 @@ pub fn run_ablation(
     })
 }
 
-/// Writes the ablation's run folder: `config.toml`, `results.csv`,
-/// `results.json`, `curves.csv` (every variant's curve), Fig. 3
-/// (`fig3_reward` and `fig3_length`, SVG and PNG) and `report.md` with
-/// Table I. Each variant's model and curve stay in its training folder.
+/// Writes the ablation's run folder: `config.toml`, `results.csv` (a row
+/// per method run), `results.json`, `curve_<variant>_seed-<s>.csv` (every
+/// training's curve), Fig. 3 (`fig3_reward` and `fig3_length`, SVG and PNG:
+/// the mean curve over seeds with its band) and `report.md` with Table I
+/// (means over seeds with seed-level intervals) and the ordering, decided
+/// by paired seed-level intervals. Each model stays in its training folder.
 pub fn write_ablation(
     dir: &Path,
     ablation: &Ablation,
@@ -311,40 +368,46 @@ pub fn write_ablation(
     let mut written = Vec::new();
     let put = |written: &mut Vec<PathBuf>, name: &str, contents: &str| {
         written.push(PathBuf::from(name));
-        let path = dir.join(name);
-        fs::write(&path, contents).map_err(|source| OutputError::Io { path, source })
+        crate::output::write(dir.join(name), contents)
     };
     put(&mut written, "config.toml", &ablation.config.to_toml())?;
-    let cells: Vec<_> = results
-        .evaluation
-        .cells
+    let evaluation = &results.evaluation;
+    let cells: Vec<_> = evaluation.cells.iter().map(|c| c.result.clone()).collect();
+    let bootstrap = &ablation.config.statistics;
+    let summaries = seed_summaries(evaluation, bootstrap);
+    let paired: Vec<PairedDiff> = evaluation
+        .methods
         .iter()
-        .map(|c| c.result.clone())
+        .flat_map(|reference| paired_lengths(evaluation, reference, bootstrap))
         .collect();
-    let reference = &results.evaluation.methods[0];
-    let paired = paired_lengths(&results.evaluation, reference);
     put(&mut written, "results.csv", &csv(&cells)?)?;
     let trainings: Vec<_> = results
         .trainings
         .iter()
-        .map(|(name, t)| {
+        .map(|t| {
             serde_json::json!({
-                "method": name,
-                "steps": t.curve.last().map_or(0, |p| p.steps),
-                "wall_seconds": t.wall_seconds,
+                "method": t.variant,
+                "seed": t.seed,
+                "steps": t.trained.curve.last().map_or(0, |p| p.steps),
+                "wall_seconds": t.trained.wall_seconds,
             })
         })
         .collect();
-    let json = serde_json::json!({ "cells": cells, "paired": paired, "trainings": trainings });
+    let json = serde_json::json!({
+        "cells": cells,
+        "summaries": summaries,
+        "paired": paired,
+        "trainings": trainings,
+    });
     put(
         &mut written,
         "results.json",
         &serde_json::to_string_pretty(&json).expect("results always serialise"),
     )?;
-    for (name, trained) in &results.trainings {
-        let file = format!("curve_{name}.csv");
+    for t in &results.trainings {
+        let file = format!("curve_{}_seed-{}.csv", t.variant, t.seed);
         let path = dir.join(&file);
-        write_curve(&path, &trained.curve).map_err(|e| OutputError::Io {
+        write_curve(&path, &t.trained.curve).map_err(|e| OutputError::Io {
             path,
             source: std::io::Error::other(e.to_string()),
         })?;
@@ -352,7 +415,7 @@ pub fn write_ablation(
     }
     let figures = write_fig3(dir, ablation, results)?;
     written.extend(figures.iter().map(|(_, f)| PathBuf::from(f)));
-    let md = report(ablation, results, &paired, wall_seconds, &figures);
+    let md = report(ablation, results, &summaries, &paired, wall_seconds, &figures);
     put(&mut written, "report.md", &md)?;
     Ok(written)
 }
@@ -368,17 +431,37 @@ struct CurveSpec {
 const FIG3: [CurveSpec; 2] = [
     CurveSpec {
         stem: "fig3_reward",
-        title: "Mean episode reward during training (each variant's own reward)",
+        title: "Mean episode reward during training (each variant's own reward; mean over seeds)",
         y_label: "mean episode reward (last 100 episodes)",
         value: |p| p.mean_reward,
     },
     CurveSpec {
         stem: "fig3_length",
-        title: "Mean episode length during training",
+        title: "Mean episode length during training (mean over seeds)",
         y_label: "mean episode length (steps, last 100 episodes)",
         value: |p| p.mean_length,
     },
 ];
+
+/// The mean over seeds of a variant's curves at each update, with a 95%
+/// normal band over the seeds still training at that update (early
+/// stopping ends seeds at different steps).
+fn mean_curve(curves: &[&[CurvePoint]], value: fn(&CurvePoint) -> Option<f32>) -> Vec<Point> {
+    let longest = curves.iter().map(|c| c.len()).max().unwrap_or(0);
+    (0..longest)
+        .filter_map(|i| {
+            let here: Vec<(u64, f64)> = curves
+                .iter()
+                .filter_map(|c| c.get(i))
+                .filter_map(|p| value(p).map(|v| (p.steps, f64::from(v))))
+                .collect();
+            let (steps, _) = *here.first()?;
+            let values: Vec<f64> = here.iter().map(|(_, v)| *v).collect();
+            let e = crate::stats::Estimate::of(&values);
+            Some(Point::new(steps as f64, e.mean, e.ci95))
+        })
+        .collect()
+}
 
 fn write_fig3(
     dir: &Path,
@@ -387,18 +470,17 @@ fn write_fig3(
 ) -> Result<Vec<(&'static str, String)>, OutputError> {
     let mut written = Vec::new();
     for spec in &FIG3 {
-        let series = results
-            .trainings
+        let series = ablation
+            .variants
             .iter()
-            .map(|(name, trained)| {
-                let points = trained
-                    .curve
+            .map(|(name, _)| {
+                let curves: Vec<&[CurvePoint]> = results
+                    .trainings
                     .iter()
-                    .filter_map(|p| {
-                        (spec.value)(p).map(|v| Point::new(p.steps as f64, f64::from(v), 0.0))
-                    })
+                    .filter(|t| t.variant == *name)
+                    .map(|t| t.trained.curve.as_slice())
                     .collect();
-                Series::new(name.clone(), points)
+                Series::new(name.clone(), mean_curve(&curves, spec.value))
             })
             .collect();
         let figure = Figure {
@@ -428,9 +510,26 @@ fn write_fig3(
     Ok(written)
 }
 
+/// Whether consecutive variants are ordered `a < b` (shorter), decided by
+/// the seed-level interval of their difference.
+fn ordering(paired: &[PairedDiff], a: &str, b: &str) -> Option<&'static str> {
+    let d = paired.iter().find(|d| d.method == a && d.reference == b)?;
+    let (low, high) = d
+        .seed_interval
+        .map_or((d.mean - d.ci95, d.mean + d.ci95), |i| (i.low, i.high));
+    Some(if high < 0.0 {
+        "shorter"
+    } else if low > 0.0 {
+        "longer"
+    } else {
+        "not distinguishable"
+    })
+}
+
 fn report(
     ablation: &Ablation,
     results: &AblationResults,
+    summaries: &[SeedSummary],
     paired: &[PairedDiff],
     wall_seconds: f64,
     figures: &[(&'static str, String)],
@@ -440,13 +539,19 @@ fn report(
     let _ = writeln!(md, "# Ablation: {}\n", c.name);
     let _ = writeln!(
         md,
-        "MAPPO on {} spiders × {} flies ({} rules), one variant per reward scheme, \
-         training seed {}; every method evaluated on the same {} episodes (seed {}, {} actions), \
-         scored with the `{}` reward. Wall time {:.0} s.\n",
+        "MAPPO on {} spiders × {} flies ({} rules), one variant per reward scheme, each \
+         trained once per training seed ({}); every model evaluated on the same {} episodes \
+         (seed {}, {} actions), scored with the `{}` reward. Wall time {:.0} s. Learned \
+         figures are means over seeds with `[low, high]`, their 95% percentile-bootstrap \
+         interval over seeds ({} resamples); `±` is the interval over episodes.\n",
         c.spiders,
         c.flies,
         crate::runner::label_of(&c.rules),
-        c.seed,
+        c.seeds
+            .iter()
+            .map(u64::to_string)
+            .collect::<Vec<_>>()
+            .join(", "),
         c.episodes,
         c.eval_seed,
         match c.sampling {
@@ -454,78 +559,89 @@ fn report(
             Sampling::Stochastic => "sampled",
         },
         c.score.scheme.name(),
-        wall_seconds
+        wall_seconds,
+        c.statistics.resamples
     );
     let _ = writeln!(md, "## Table I\n");
     let _ = writeln!(
         md,
-        "| method | mean reward ± 95% CI | mean episode length ± 95% CI | capture rate | trained steps | training time |"
+        "| method | mean reward | mean episode length | episode-level ± | capture rate | trained steps (mean over seeds) | training time (sum) |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|");
-    for cell in &results.evaluation.cells {
-        let r = &cell.result;
-        let training = results.trainings.iter().find(|(n, _)| *n == r.method);
-        let (steps, time) = match training {
-            Some((_, t)) => (
-                t.curve.last().map_or(0, |p| p.steps).to_string(),
-                format!("{:.0} s", t.wall_seconds),
-            ),
-            None => ("–".into(), "–".into()),
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    for method in &results.evaluation.methods {
+        let Some(s) = summary_of(summaries, method, c.spiders, c.flies) else {
+            continue;
+        };
+        let mine: Vec<&VariantTraining> = results
+            .trainings
+            .iter()
+            .filter(|t| t.variant == *method)
+            .collect();
+        let (steps, time) = if mine.is_empty() {
+            ("–".into(), "–".into())
+        } else {
+            let steps: u64 = mine
+                .iter()
+                .map(|t| t.trained.curve.last().map_or(0, |p| p.steps))
+                .sum();
+            let time: f64 = mine.iter().map(|t| t.trained.wall_seconds).sum();
+            (
+                format!("{:.0}", steps as f64 / mine.len() as f64),
+                format!("{time:.0} s"),
+            )
         };
         let _ = writeln!(
             md,
-            "| {} | {:.2} ± {:.2} | {:.2} ± {:.2} | {:.1}% | {steps} | {time} |",
-            r.method,
-            r.mean_reward,
-            r.ci95_reward,
-            r.mean_length,
-            r.ci95_length,
-            100.0 * r.capture_rate
+            "| {} | {} | {} | ± {:.2} | {:.1}% | {steps} | {time} |",
+            method,
+            s.reward.format(2),
+            s.length.format(2),
+            s.length.episode_ci95,
+            100.0 * s.capture_rate
         );
     }
     let _ = writeln!(md);
-    let lengths: Vec<(String, f64)> = results
-        .evaluation
-        .cells
-        .iter()
-        .filter(|cell| {
-            results
-                .trainings
-                .iter()
-                .any(|(n, _)| *n == cell.result.method)
-        })
-        .map(|cell| (cell.result.method.clone(), cell.result.mean_length))
+    let names: Vec<&str> = ablation.variants.iter().map(|(n, _)| n.as_str()).collect();
+    let steps: Vec<(String, Option<&'static str>)> = names
+        .windows(2)
+        .map(|w| (format!("`{}` against `{}`", w[0], w[1]), ordering(paired, w[0], w[1])))
         .collect();
-    let ordered = lengths.windows(2).all(|w| w[0].1 <= w[1].1);
+    let holds = steps.iter().all(|(_, o)| *o == Some("shorter"));
     let _ = writeln!(
         md,
-        "Ordering by mean episode length (configuration order {}): {}.\n",
-        lengths
+        "Ordering by mean episode length (configuration order {}): **{}**, each step decided \
+         by the 95% interval over training seeds of the paired difference in episode length \
+         (bootstrap, independent trainings resampled per variant): {}.\n",
+        names.join(" < "),
+        if holds { "holds" } else { "does not hold" },
+        steps
             .iter()
-            .map(|(n, _)| n.as_str())
+            .map(|(pair, o)| format!("{pair} {}", o.unwrap_or("not compared")))
             .collect::<Vec<_>>()
-            .join(" ≤ "),
-        if ordered { "holds" } else { "does not hold" }
+            .join("; ")
     );
+    let reference = &results.evaluation.methods[0];
+    let _ = writeln!(md, "## Paired comparison against {reference}\n");
     let _ = writeln!(
         md,
-        "## Paired comparison against {}\n",
-        results.evaluation.methods[0]
+        "Mean per-episode difference in episode length (method − reference) on the same \
+         initial states, with its 95% interval over training seeds (and over episodes); \
+         significant: p < 0.05, one test per method on the one cell (the tests of the \
+         grid's report).\n"
     );
-    let _ = writeln!(
-        md,
-        "Mean per-episode difference in episode length (method − reference) on the same initial states, with its 95% CI.\n"
-    );
-    let _ = writeln!(md, "| method | difference ± 95% CI | significant |");
-    let _ = writeln!(md, "|---|---|---|");
-    for d in paired {
+    let _ = writeln!(md, "| method | difference | over seeds | over episodes | p | significant |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|");
+    for d in paired.iter().filter(|d| d.reference == *reference) {
         let _ = writeln!(
             md,
-            "| {} | {:+.2} ± {:.2} | {} |",
+            "| {} | {:+.2} | {} | ± {:.2} | {:.2e} | {} |",
             d.method,
             d.mean,
+            d.seed_interval
+                .map_or("–".into(), |i| format!("[{:+.2}, {:+.2}]", i.low, i.high)),
             d.ci95,
-            if d.significant() { "yes" } else { "no" }
+            d.p_value,
+            if d.significant { "yes" } else { "no" }
         );
     }
     let _ = writeln!(md, "\n## Fig. 3: learning curves\n");

@@ -9,6 +9,7 @@ use pursuit_reward::RewardConfig;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::bootstrap::Bootstrap;
 use crate::learners::{LEARNED, TrainingConfig, Untrained};
 use crate::method::{Method, MethodError, MethodParams, builtin};
 
@@ -49,6 +50,8 @@ pub struct ExperimentConfig {
     pub optimum: OptimumConfig,
     /// How learned methods (`mappo`) get their models.
     pub training: TrainingConfig,
+    /// How the report's seed-level intervals are resampled.
+    pub statistics: Bootstrap,
 }
 
 /// Which cells get an exact optimum (`pursuit-exact`) beside the methods, so
@@ -102,6 +105,7 @@ impl Default for ExperimentConfig {
             params: MethodParams::default(),
             optimum: OptimumConfig::default(),
             training: TrainingConfig::default(),
+            statistics: Bootstrap::default(),
         }
     }
 }
@@ -175,6 +179,10 @@ impl ExperimentConfig {
         if let Some(dup) = first_duplicate(&self.methods) {
             return Err(invalid("methods", &format!("{dup:?} is listed twice")));
         }
+        self.training.check()?;
+        if self.statistics.resamples == 0 {
+            return Err(invalid("statistics.resamples", "must be at least 1"));
+        }
         if !self.methods.contains(&self.reference) {
             return Err(invalid(
                 "reference",
@@ -200,17 +208,17 @@ impl ExperimentConfig {
                 crate::learners::learner_config(learner, &self.params, &mix)?;
             }
         }
-        let methods = self
-            .methods
-            .iter()
-            .map(|name| -> Result<Box<dyn Method>, MethodError> {
-                if LEARNED.contains(&name.as_str()) {
-                    Ok(Box::new(Untrained { name: name.clone() }))
-                } else {
-                    builtin(name, &self.params)
+        let mut methods = Vec::new();
+        for name in &self.methods {
+            if LEARNED.contains(&name.as_str()) {
+                for &seed in &self.training.seeds {
+                    let untrained = Untrained { name: name.clone() };
+                    methods.push(MethodRun::learned(Box::new(untrained), seed));
                 }
-            })
-            .collect::<Result<Vec<_>, _>>()?;
+            } else {
+                methods.push(MethodRun::planner(builtin(name, &self.params)?));
+            }
+        }
         Ok(Experiment {
             config: self.clone(),
             rules,
@@ -244,6 +252,38 @@ impl Experiment {
     }
 }
 
+/// One evaluated entry of an experiment: a method and, for a learned
+/// method, the training seed of its models. Planners (heuristics, Rollout,
+/// the exact policy) have no training seed: their evaluation is a function
+/// of the shared evaluation seeds alone.
+pub struct MethodRun {
+    /// The method.
+    pub method: Box<dyn Method>,
+    /// The training seed of a learned method's models; `None` for a
+    /// planner, or for models loaded from a folder that does not say.
+    pub seed: Option<u64>,
+}
+
+impl MethodRun {
+    /// A method that does not learn.
+    pub fn planner(method: Box<dyn Method>) -> MethodRun {
+        MethodRun { method, seed: None }
+    }
+
+    /// A learned method's models of one training seed.
+    pub fn learned(method: Box<dyn Method>, seed: u64) -> MethodRun {
+        MethodRun {
+            method,
+            seed: Some(seed),
+        }
+    }
+
+    /// The method's name.
+    pub fn name(&self) -> String {
+        self.method.name()
+    }
+}
+
 /// A checked experiment: valid rules, every cell a valid scenario, every
 /// method built.
 pub struct Experiment {
@@ -253,9 +293,10 @@ pub struct Experiment {
     pub rules: Rules,
     /// The cells, spiders-major in configuration order.
     pub scenarios: Vec<Scenario>,
-    /// The methods, in configuration order; learned methods serve nothing
-    /// until [`train_learned`](crate::train_learned) has given them models.
-    pub methods: Vec<Box<dyn Method>>,
+    /// What is evaluated, in configuration order: a planner once, a learned
+    /// method once per training seed (which serve nothing until
+    /// [`train_learned`](crate::train_learned) has given them models).
+    pub methods: Vec<MethodRun>,
     /// The learned methods' trainings, filled by
     /// [`train_learned`](crate::train_learned) (empty when models were loaded).
     pub trainings: Vec<crate::CellTraining>,
@@ -276,7 +317,8 @@ mod tests {
     fn defaults_are_the_papers_grid() {
         let experiment = ExperimentConfig::from_toml("").unwrap().validate().unwrap();
         assert_eq!(experiment.scenarios.len(), 40);
-        assert_eq!(experiment.methods.len(), 6);
+        // Four planners, and MAPPO and DQN once per default training seed.
+        assert_eq!(experiment.methods.len(), 4 + 2 * 5);
     }
 
     #[test]
@@ -290,6 +332,10 @@ mod tests {
         assert!(error("flies = [200]").contains("`flies`"));
         assert!(error("[rules]\nwidth = 0").contains("`rules`"));
         assert!(error("[rules]\nwdth = 3").contains("wdth"));
+        assert!(error("[training]\nseeds = []").contains("`training.seeds`"));
+        assert!(error("[training]\nseeds = [1, 2, 1]").contains("twice"));
+        assert!(error("[training]\nseed = 1").contains("seed"));
+        assert!(error("[statistics]\nresamples = 0").contains("`statistics.resamples`"));
     }
 
     #[test]

@@ -246,6 +246,9 @@ pub struct CellResult {
     pub episodes: usize,
     /// Evaluation seed.
     pub seed: u64,
+    /// The training seed of a learned method's models (empty for planners).
+    #[serde(default)]
+    pub training_seed: Option<u64>,
     /// Mean episode length.
     pub mean_length: f64,
     /// Half-width of its 95% confidence interval.
@@ -278,6 +281,7 @@ impl CellResult {
             flies: scenario.flies(),
             episodes: summary.episodes,
             seed,
+            training_seed: None,
             mean_length: summary.length.mean,
             ci95_length: summary.length.ci95,
             capture_rate: summary.capture_rate,

@@ -9,9 +9,10 @@ use std::path::Path;
 use pursuit_plot::{Figure, Marker, Panel, Point, Series, write_both};
 
 use crate::config::Experiment;
-use crate::eval::CellResult;
+use crate::report::interval_of;
 use crate::output::OutputError;
 use crate::runner::RunResults;
+use crate::seeds::{Aggregates, SeedSummary, summary_of};
 
 /// One figure of the pair: what to plot and where.
 struct Spec {
@@ -24,7 +25,7 @@ struct Spec {
     optimum: bool,
     /// The methods drawn, when not every method of the run.
     only: Option<&'static [&'static str]>,
-    point: fn(&CellResult) -> Point,
+    point: fn(&SeedSummary) -> Point,
 }
 
 /// The methods of the paper's Fig. 2.
@@ -34,22 +35,22 @@ const FIG2: [Spec; 3] = [
     Spec {
         stem: "fig2_length",
         png: "fig2_length.png",
-        title: "Mean episode length (95% CI)",
+        title: "Mean episode length (95% interval: over training seeds for learned methods)",
         y_label: "episode length (steps)",
         log_y: false,
         optimum: true,
         only: None,
-        point: |r| Point::new(r.flies as f64, r.mean_length, r.ci95_length),
+        point: length_point,
     },
     Spec {
         stem: "fig2_paper",
         png: "fig2_paper.png",
-        title: "Mean episode length of the paper's methods (95% CI)",
+        title: "Mean episode length of the paper's methods (95% interval over training seeds)",
         y_label: "episode length (steps)",
         log_y: false,
         optimum: true,
         only: Some(&PAPER_METHODS),
-        point: |r| Point::new(r.flies as f64, r.mean_length, r.ci95_length),
+        point: length_point,
     },
     Spec {
         stem: "fig2_planning",
@@ -59,9 +60,16 @@ const FIG2: [Spec; 3] = [
         log_y: true,
         optimum: false,
         only: None,
-        point: |r| Point::new(r.flies as f64, r.planning_ms, 0.0),
+        point: |s| Point::new(s.flies as f64, s.planning_ms, 0.0),
     },
 ];
+
+/// A mean episode length with its interval: over seeds for several runs,
+/// over episodes for one.
+fn length_point(s: &SeedSummary) -> Point {
+    let (low, high) = interval_of(&s.length);
+    Point::between(s.flies as f64, s.length.mean.estimate, low, high)
+}
 
 /// Draws Fig. 2 into `dir`; returns `(title, file)` of each PNG for the report
 /// (`fig2_paper` only when the run has at least two of [`PAPER_METHODS`]).
@@ -69,6 +77,7 @@ pub fn write_fig2(
     dir: &Path,
     experiment: &Experiment,
     results: &RunResults,
+    summaries: &[SeedSummary],
 ) -> Result<Vec<(&'static str, &'static str)>, OutputError> {
     let mut written = Vec::new();
     for spec in &FIG2 {
@@ -76,7 +85,7 @@ pub fn write_fig2(
         if spec.only.is_some() && drawn.len() < 2 {
             continue;
         }
-        let figure = fig2(spec, &drawn, experiment, results);
+        let figure = fig2(spec, &drawn, experiment, results, summaries);
         let stem = dir.join(spec.stem);
         write_both(&figure, &stem).map_err(|e| OutputError::Figure {
             path: stem.clone(),
@@ -96,7 +105,13 @@ fn methods<'r>(spec: &Spec, results: &'r RunResults) -> Vec<&'r String> {
         .collect()
 }
 
-fn fig2(spec: &Spec, methods: &[&String], experiment: &Experiment, results: &RunResults) -> Figure {
+fn fig2(
+    spec: &Spec,
+    methods: &[&String],
+    experiment: &Experiment,
+    results: &RunResults,
+    summaries: &[SeedSummary],
+) -> Figure {
     let config = &experiment.config;
     let panels = config
         .spiders
@@ -108,8 +123,8 @@ fn fig2(spec: &Spec, methods: &[&String], experiment: &Experiment, results: &Run
                     let points = config
                         .flies
                         .iter()
-                        .filter_map(|&m| results.find(method, n, m))
-                        .map(|c| (spec.point)(&c.result))
+                        .filter_map(|&m| summary_of(summaries, method, n, m))
+                        .map(spec.point)
                         .collect();
                     Series::new(method.clone(), points)
                 })
@@ -140,4 +155,42 @@ fn fig2(spec: &Spec, methods: &[&String], experiment: &Experiment, results: &Run
         log_y: spec.log_y,
         ..Figure::default()
     }
+}
+
+/// The performance profile of every method: the share of runs whose
+/// normalised score exceeds each threshold, with its stratified-bootstrap
+/// band, written as `profile.{svg,png}`; returns the PNG's `(title, file)`.
+pub fn write_profile(
+    dir: &Path,
+    experiment: &Experiment,
+    aggregates: &Aggregates,
+) -> Result<(&'static str, &'static str), OutputError> {
+    const TITLE: &str = "Performance profile (95% stratified-bootstrap band)";
+    let series = aggregates
+        .profiles
+        .iter()
+        .map(|(method, points)| {
+            let points = points
+                .iter()
+                .map(|(t, share)| Point::between(*t, share.estimate, share.low, share.high))
+                .collect();
+            Series::new(method.clone(), points)
+        })
+        .collect();
+    let figure = Figure {
+        title: format!("{TITLE} — {}", experiment.config.name),
+        x_label: "normalised score τ (0: random, 1: best known)".into(),
+        y_label: "share of runs with score > τ".into(),
+        panels: vec![Panel::new("every cell and training seed", series)],
+        columns: 1,
+        log_y: false,
+        share_y: true,
+        panel_size: (720, 420),
+    };
+    let stem = dir.join("profile");
+    write_both(&figure, &stem).map_err(|e| OutputError::Figure {
+        path: stem.clone(),
+        why: e.to_string(),
+    })?;
+    Ok((TITLE, "profile.png"))
 }

@@ -1,12 +1,15 @@
 //! Learned methods inside the experiment grid: which method names learn,
 //! and the step that trains (or loads) their models before evaluation.
 //!
-//! Models of a run live in `<out>/models/<method>/<N>x<M>/`, one training
-//! folder per cell (see [`crate::training`]); a cell whose folder already
-//! holds its training is loaded, not trained again, so an interrupted run
-//! resumes. `[training] models = DIR` loads models from another folder
-//! instead (an earlier run folder, or any folder with `<method>/`
-//! subfolders of model folders).
+//! Every learned method is trained once per training seed (`[training]
+//! seeds`), and each seed's models are one more entry of the evaluation, so
+//! the report can give seed-level statistics. Models of a run live in
+//! `<out>/models/<method>/seed-<s>/<N>x<M>/`, one training folder per cell or
+//! spider count (see [`crate::training`]); a folder that already holds its
+//! training is loaded, not trained again, so an interrupted run resumes.
+//! `[training] models = DIR` loads models from another folder instead (an
+//! earlier run folder, or any folder with `<method>/` subfolders of model
+//! folders, with or without `seed-<s>/` levels).
 
 use std::path::{Path, PathBuf};
 
@@ -15,7 +18,7 @@ use pursuit_learn::mappo::Sampling;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::config::{ConfigError, Experiment};
+use crate::config::{ConfigError, Experiment, MethodRun};
 use crate::learned::{LearnedMethod, Learner};
 use crate::method::{Method, MethodError, MethodParams};
 use crate::training::{LearnerConfig, TrainError, TrainProgress, TrainSpec, Trained, train_cell};
@@ -42,8 +45,9 @@ pub enum Layout {
 pub struct TrainingConfig {
     /// Which models to train.
     pub layout: Layout,
-    /// Training seed of every model.
-    pub seed: u64,
+    /// Training seeds: every learned method is trained (and evaluated) once
+    /// per seed, in the configured layout.
+    pub seeds: Vec<u64>,
     /// Load models from this folder instead of training: a run folder
     /// (its `models/`) or a folder with one subfolder per learned method.
     pub models: Option<PathBuf>,
@@ -55,10 +59,32 @@ impl Default for TrainingConfig {
     fn default() -> Self {
         TrainingConfig {
             layout: Layout::PerSpiderCount,
-            seed: 1,
+            seeds: vec![1, 2, 3, 4, 5],
             models: None,
             sampling: Sampling::Greedy,
         }
+    }
+}
+
+impl TrainingConfig {
+    /// Checks the seeds: at least one, none twice.
+    pub fn check(&self) -> Result<(), ConfigError> {
+        let invalid = |why: String| ConfigError::Invalid {
+            key: "training.seeds",
+            why,
+        };
+        if self.seeds.is_empty() {
+            return Err(invalid("the list is empty: give at least one training seed".into()));
+        }
+        if let Some((i, seed)) = self
+            .seeds
+            .iter()
+            .enumerate()
+            .find(|(i, s)| self.seeds[..*i].contains(s))
+        {
+            return Err(invalid(format!("seed {seed} is listed twice (position {i})")));
+        }
+        Ok(())
     }
 }
 
@@ -82,11 +108,13 @@ impl Method for Untrained {
     }
 }
 
-/// One training in an experiment: a cell's, or a spider count's.
+/// One training in an experiment: a cell's, or a spider count's, with one seed.
 #[derive(Clone, Debug)]
 pub struct CellTraining {
     /// The learned method.
     pub method: String,
+    /// The training seed.
+    pub seed: u64,
     /// The training scenario (per spider count: the largest fly count).
     pub scenario: Scenario,
     /// The fly counts trained on, one per training environment in turn
@@ -121,16 +149,39 @@ pub enum LearnersError {
     Method(#[from] MethodError),
 }
 
-/// The folder of a training of `method` in a run folder: `<N>x<M>` per
-/// cell, `<N>x<first>-<last>` for a fly mix.
-pub fn cell_dir(out: &Path, method: &str, scenario: &Scenario, fly_mix: &[usize]) -> PathBuf {
+/// The folder of a training of `method` with `seed` in a run folder:
+/// `models/<method>/seed-<seed>/` and then `<N>x<M>` per cell,
+/// `<N>x<first>-<last>` for a fly mix.
+pub fn cell_dir(
+    out: &Path,
+    method: &str,
+    seed: u64,
+    scenario: &Scenario,
+    fly_mix: &[usize],
+) -> PathBuf {
     let flies = match fly_mix {
         [] | [_] => scenario.flies().to_string(),
         [first, .., last] => format!("{first}-{last}"),
     };
-    out.join("models")
-        .join(method)
-        .join(format!("{}x{flies}", scenario.spiders()))
+    seed_dir(&out.join("models").join(method), seed).join(format!("{}x{flies}", scenario.spiders()))
+}
+
+/// The folder of one training seed's models below a method's folder.
+pub fn seed_dir(method_dir: &Path, seed: u64) -> PathBuf {
+    method_dir.join(format!("seed-{seed}"))
+}
+
+/// One training the grid needs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrainingJob {
+    /// The learned method.
+    pub method: String,
+    /// The training seed.
+    pub seed: u64,
+    /// The training scenario (per spider count: the largest fly count).
+    pub scenario: Scenario,
+    /// The fly counts trained on (just the scenario's under `per-cell`).
+    pub fly_mix: Vec<usize>,
 }
 
 /// Trains every learned method on every cell of `experiment` (cells side by
@@ -143,104 +194,171 @@ pub fn train_learned(
     progress: &dyn TrainProgress,
 ) -> Result<Vec<CellTraining>, LearnersError> {
     let config = experiment.config.clone();
-    let learned: Vec<usize> = (0..config.methods.len())
-        .filter(|&i| LEARNED.contains(&config.methods[i].as_str()))
+    let learned: Vec<String> = config
+        .methods
+        .iter()
+        .filter(|m| LEARNED.contains(&m.as_str()))
+        .cloned()
         .collect();
     if learned.is_empty() {
         return Ok(Vec::new());
     }
     if let Some(models) = &config.training.models {
-        for &i in &learned {
-            let name = &config.methods[i];
-            let learner = Learner::from_name(name).expect("a learned method's name");
-            let method = LearnedMethod::load(
-                name,
-                learner,
-                std::slice::from_ref(models),
-                config.training.sampling,
-            )?;
-            for scenario in &experiment.scenarios {
-                method.policy(scenario)?;
+        for name in learned {
+            let learner = Learner::from_name(&name).expect("a learned method's name");
+            let mut runs = Vec::new();
+            for (seed, folder) in seed_folders(models, learner, &config.training.seeds)? {
+                let method = LearnedMethod::load(
+                    &name,
+                    learner,
+                    std::slice::from_ref(&folder),
+                    config.training.sampling,
+                )?;
+                for scenario in &experiment.scenarios {
+                    method.policy(scenario)?;
+                }
+                runs.push(MethodRun {
+                    method: Box::new(method),
+                    seed,
+                });
             }
-            experiment.methods[i] = Box::new(method);
+            replace_runs(experiment, &name, runs);
         }
         return Ok(Vec::new());
     }
-    let jobs = jobs(experiment, &learned)?;
+    let jobs = training_jobs(experiment)?;
     let pool = crate::runner::pool(config.threads)?;
     let trainings = pool.install(|| {
         jobs.par_iter()
             .enumerate()
-            .map(|(index, (method, scenario, fly_mix))| {
-                let dir = cell_dir(&config.out, method, scenario, fly_mix);
-                let learner = Learner::from_name(method).expect("a learned method's name");
+            .map(|(index, job)| {
+                let dir = cell_dir(&config.out, &job.method, job.seed, &job.scenario, &job.fly_mix);
+                let learner = Learner::from_name(&job.method).expect("a learned method's name");
                 let spec = TrainSpec {
-                    learner: learner_config(learner, &config.params, fly_mix)?,
-                    scenario: *scenario,
-                    seed: config.training.seed,
+                    learner: learner_config(learner, &config.params, &job.fly_mix)?,
+                    scenario: job.scenario,
+                    seed: job.seed,
                 };
                 let trained = train_cell(&dir, &spec, &mut |p| progress.point(index, p)).map_err(
                     |source| LearnersError::Train {
-                        method: method.clone(),
-                        spiders: scenario.spiders(),
-                        flies: scenario.flies(),
+                        method: job.method.clone(),
+                        spiders: job.scenario.spiders(),
+                        flies: job.scenario.flies(),
                         source,
                     },
                 )?;
                 progress.trained(index, &trained);
                 Ok(CellTraining {
-                    method: method.clone(),
-                    scenario: *scenario,
-                    fly_mix: fly_mix.clone(),
+                    method: job.method.clone(),
+                    seed: job.seed,
+                    scenario: job.scenario,
+                    fly_mix: job.fly_mix.clone(),
                     dir,
                     trained,
                 })
             })
             .collect::<Result<Vec<_>, LearnersError>>()
     })?;
-    for &i in &learned {
-        let name = &config.methods[i];
-        let models = trainings
+    for name in learned {
+        let runs = config
+            .training
+            .seeds
             .iter()
-            .filter(|t| t.method == *name)
-            .map(|t| (t.dir.clone(), t.trained.model.clone()))
+            .map(|&seed| {
+                let models = trainings
+                    .iter()
+                    .filter(|t| t.method == name && t.seed == seed)
+                    .map(|t| (t.dir.clone(), t.trained.model.clone()))
+                    .collect();
+                let method = LearnedMethod::from_models(&name, models, config.training.sampling);
+                MethodRun::learned(Box::new(method), seed)
+            })
             .collect();
-        experiment.methods[i] = Box::new(LearnedMethod::from_models(
-            name,
-            models,
-            config.training.sampling,
-        ));
+        replace_runs(experiment, &name, runs);
     }
     experiment.trainings = trainings.clone();
     Ok(trainings)
 }
 
-/// Every training the grid needs: per learned method, a cell's or a spider
-/// count's, in configuration order.
-fn jobs(
-    experiment: &Experiment,
-    learned: &[usize],
-) -> Result<Vec<(String, Scenario, Vec<usize>)>, ConfigError> {
+/// Puts `runs` in place of every run of the method `name`, where its first was.
+fn replace_runs(experiment: &mut Experiment, name: &str, runs: Vec<MethodRun>) {
+    let first = experiment
+        .methods
+        .iter()
+        .position(|r| r.name() == name)
+        .expect("the method is in the experiment");
+    experiment.methods.retain(|r| r.name() != name);
+    experiment.methods.splice(first..first, runs);
+}
+
+/// The folders to load each seed's models of `learner` from, below
+/// `models`: `seed-<s>/` for every configured seed when the method's folder
+/// has such subfolders (a run folder of this workspace), else the whole
+/// folder as the models of one unknown seed.
+fn seed_folders(
+    models: &Path,
+    learner: Learner,
+    seeds: &[u64],
+) -> Result<Vec<(Option<u64>, PathBuf)>, LearnersError> {
+    let root = [
+        models.join("models").join(learner.name()),
+        models.join(learner.name()),
+    ]
+    .into_iter()
+    .find(|dir| dir.is_dir());
+    if let Some(root) = root {
+        let seeded: Vec<(Option<u64>, PathBuf)> = seeds
+            .iter()
+            .map(|&seed| (Some(seed), seed_dir(&root, seed)))
+            .collect();
+        if seeded.iter().any(|(_, dir)| dir.is_dir()) {
+            if let Some((seed, dir)) = seeded.iter().find(|(_, dir)| !dir.is_dir()) {
+                return Err(LearnersError::Config(ConfigError::Invalid {
+                    key: "training.models",
+                    why: format!(
+                        "{} has models of some training seeds but not of seed {} ({} is missing)",
+                        root.display(),
+                        seed.expect("seeded"),
+                        dir.display()
+                    ),
+                }));
+            }
+            return Ok(seeded);
+        }
+    }
+    Ok(vec![(None, models.to_owned())])
+}
+
+/// Every training the grid needs: per learned method and training seed, a
+/// cell's or a spider count's, in configuration order.
+pub fn training_jobs(experiment: &Experiment) -> Result<Vec<TrainingJob>, ConfigError> {
     let config = &experiment.config;
     let mut jobs = Vec::new();
-    for &i in learned {
-        let method = &config.methods[i];
-        match config.training.layout {
-            Layout::PerCell => {
-                for &scenario in &experiment.scenarios {
-                    jobs.push((method.clone(), scenario, vec![scenario.flies()]));
+    for method in config.methods.iter().filter(|m| LEARNED.contains(&m.as_str())) {
+        for &seed in &config.training.seeds {
+            let job = |scenario: Scenario, fly_mix: Vec<usize>| TrainingJob {
+                method: method.clone(),
+                seed,
+                scenario,
+                fly_mix,
+            };
+            match config.training.layout {
+                Layout::PerCell => {
+                    for &scenario in &experiment.scenarios {
+                        jobs.push(job(scenario, vec![scenario.flies()]));
+                    }
                 }
-            }
-            Layout::PerSpiderCount => {
-                let most = config.flies.iter().copied().max().unwrap_or(1);
-                for &n in &config.spiders {
-                    let scenario = Scenario::new(experiment.rules, n, most).map_err(|source| {
-                        ConfigError::Env {
-                            key: "flies",
-                            source,
-                        }
-                    })?;
-                    jobs.push((method.clone(), scenario, config.flies.clone()));
+                Layout::PerSpiderCount => {
+                    let most = config.flies.iter().copied().max().unwrap_or(1);
+                    for &n in &config.spiders {
+                        let scenario = Scenario::new(experiment.rules, n, most).map_err(
+                            |source| ConfigError::Env {
+                                key: "flies",
+                                source,
+                            },
+                        )?;
+                        jobs.push(job(scenario, config.flies.clone()));
+                    }
                 }
             }
         }

@@ -10,38 +10,50 @@
 //! prints nothing and parses no command line; `xtask` does both.
 
 mod ablation;
+mod bootstrap;
 mod config;
 mod eval;
 mod figures;
 mod learned;
 mod learners;
+mod markdown;
+mod marl_eval;
 mod method;
 mod output;
 mod report;
 mod runner;
+mod seeds;
 mod stats;
 mod training;
 
 pub use ablation::{
-    Ablation, AblationConfig, AblationError, AblationProgress, AblationResults, run_ablation,
-    variant_name, write_ablation,
+    Ablation, AblationConfig, AblationError, AblationProgress, AblationResults, VariantTraining,
+    ablation_jobs, run_ablation, variant_name, write_ablation,
 };
-pub use config::{ConfigError, Experiment, ExperimentConfig, OptimumConfig};
+pub use bootstrap::{Bootstrap, Interval, iqm, probability_lower, share_above};
+pub use config::{ConfigError, Experiment, ExperimentConfig, MethodRun, OptimumConfig};
 pub use eval::{
     CellResult, EpisodeResult, Summary, episode_rngs, episode_seed, evaluate, run_episode,
 };
 pub use learned::{LearnedMethod, LearnedModel, Learner, model_folders};
 pub use learners::{
-    CellTraining, LEARNED, Layout, LearnersError, TrainingConfig, cell_dir, train_learned,
+    CellTraining, LEARNED, Layout, LearnersError, TrainingConfig, TrainingJob, cell_dir, seed_dir,
+    train_learned, training_jobs,
 };
+pub use markdown::markdown;
+pub use marl_eval::{ENV as MARL_EVAL_ENV, export as marl_eval_export};
 pub use method::{BUILTIN, Method, MethodError, MethodParams, builtin};
-pub use output::{OutputError, RunFiles, write_run};
-pub use report::{
-    Gap, PairedDiff, ResultsFile, TrainingRecord, csv, gaps, markdown, paired_lengths,
-    training_records,
+pub use output::{MARL_EVAL_FILE, OutputError, RunFiles, write_run};
+pub use report::{Analysis, Gap, ResultsFile, TrainingRecord, analyse, csv, gaps, training_records};
+pub use runner::{
+    CellOutcome, Optimum, Progress, RunResults, Silent, method_names, rules_label, run,
 };
-pub use runner::{CellOutcome, Optimum, Progress, RunResults, Silent, rules_label, run};
-pub use stats::{Estimate, Z95};
+pub use seeds::{
+    ALPHA, Aggregates, Improvement, PAIRS, PairedDiff, Scores, SeedStat, SeedSummary, Tally, Test,
+    aggregates, cells_of, normalised_scores, paired_lengths, seed_summaries, summary_of, tally,
+    thresholds,
+};
+pub use stats::{Estimate, Z95, holm, normal_p, one_sample_p, welch_p};
 pub use training::{
     CURVE_FILE, LearnerConfig, MODEL_DIR, TRAIN_FILE, TrainError, TrainProgress, TrainSpec,
     Trained, read_curve, train_cell, write_curve,

@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 use crate::config::Experiment;
-use crate::report::{ResultsFile, csv, markdown, paired_lengths};
+use crate::markdown::markdown;
+use crate::report::{ResultsFile, analyse, csv};
 use crate::runner::RunResults;
 
 /// Why a run folder could not be written.
@@ -34,9 +35,19 @@ pub enum OutputError {
     },
 }
 
-fn write(path: PathBuf, contents: &str) -> Result<(), OutputError> {
-    fs::write(&path, contents).map_err(|source| OutputError::Io { path, source })
+/// Writes `contents` to `path` atomically: into a temporary file beside it,
+/// then renamed over it, so a reader never sees half a file.
+pub(crate) fn write(path: PathBuf, contents: &str) -> Result<(), OutputError> {
+    let mut tmp = path.clone().into_os_string();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    fs::write(&tmp, contents)
+        .and_then(|()| fs::rename(&tmp, &path))
+        .map_err(|source| OutputError::Io { path, source })
 }
+
+/// The run's episodes in the layout of InstaDeep's marl-eval tools.
+pub const MARL_EVAL_FILE: &str = "results.marl-eval.json";
 
 /// The files a run folder holds, relative to it.
 #[derive(Clone, Debug)]
@@ -63,25 +74,31 @@ pub fn write_run(
     };
     put("config.toml", &experiment.config.to_toml())?;
     let cells: Vec<_> = results.cells.iter().map(|c| c.result.clone()).collect();
-    let paired: Vec<_> = experiment
-        .references()
-        .into_iter()
-        .flat_map(|reference| paired_lengths(results, reference))
-        .collect();
+    let analysis = analyse(experiment, results);
     put("results.csv", &csv(&cells)?)?;
     let json = ResultsFile {
         cells,
-        paired: paired.clone(),
+        summaries: analysis.summaries.clone(),
+        paired: analysis.paired.clone(),
         optima: results.optima.clone(),
-        gaps: crate::report::gaps(results),
+        gaps: analysis.gaps.clone(),
+        aggregates: analysis.aggregates.clone(),
         trainings: crate::report::training_records(experiment),
     };
     put(
         "results.json",
         &serde_json::to_string_pretty(&json).expect("results always serialise"),
     )?;
-    let figures = crate::figures::write_fig2(dir, experiment, results)?;
-    let md = markdown(experiment, results, &paired, wall_seconds, &figures);
+    put(
+        MARL_EVAL_FILE,
+        &serde_json::to_string(&crate::marl_eval::export(experiment, results))
+            .expect("results always serialise"),
+    )?;
+    let mut figures = crate::figures::write_fig2(dir, experiment, results, &analysis.summaries)?;
+    if let Some(aggregates) = &analysis.aggregates {
+        figures.push(crate::figures::write_profile(dir, experiment, aggregates)?);
+    }
+    let md = markdown(experiment, results, &analysis, wall_seconds, &figures);
     put("report.md", &md)?;
     for (_, png) in &figures {
         let png = PathBuf::from(png);

@@ -17,16 +17,21 @@ pub trait Progress: Sync {
     fn cell_done(&self, _result: &CellResult) {}
 }
 
-/// A [`Progress`] that ignores everything.
+/// A [`Progress`] (and [`TrainProgress`](crate::TrainProgress)) that ignores everything.
 pub struct Silent;
 
 impl Progress for Silent {}
 
-/// One method on one cell: every episode, and their summary.
+impl crate::training::TrainProgress for Silent {}
+
+/// One method run (a planner, or one training seed of a learned method) on
+/// one cell: every episode, and their summary.
 #[derive(Clone, Debug)]
 pub struct CellOutcome {
-    /// Index into the experiment's methods.
+    /// Index into the experiment's method runs.
     pub method: usize,
+    /// The training seed of a learned method's models (`None`: a planner).
+    pub seed: Option<u64>,
     /// The cell.
     pub scenario: Scenario,
     /// Every episode, in episode order.
@@ -53,18 +58,30 @@ pub struct Optimum {
 /// Everything a run produced.
 #[derive(Clone, Debug)]
 pub struct RunResults {
-    /// Method names, in configuration order.
+    /// Method names, in configuration order, each once.
     pub methods: Vec<String>,
-    /// One outcome per method × cell, methods-major, cells in configuration order.
+    /// One outcome per method run × cell, runs-major (a learned method's
+    /// seeds in configuration order), cells in configuration order.
     pub cells: Vec<CellOutcome>,
     /// Exact optima of the cells small enough to solve.
     pub optima: Vec<Optimum>,
 }
 
 impl RunResults {
-    /// The outcome of `method` (by name) on the cell with `spiders` × `flies`.
+    /// The outcome of `method` (by name) on the cell with `spiders` × `flies`:
+    /// its first run (a planner's only one).
     pub fn find(&self, method: &str, spiders: usize, flies: usize) -> Option<&CellOutcome> {
-        self.cells.iter().find(|c| {
+        self.runs(method, spiders, flies).next()
+    }
+
+    /// Every run of `method` on the cell, one per training seed.
+    pub fn runs<'a>(
+        &'a self,
+        method: &'a str,
+        spiders: usize,
+        flies: usize,
+    ) -> impl Iterator<Item = &'a CellOutcome> + 'a {
+        self.cells.iter().filter(move |c| {
             c.result.method == method && c.result.spiders == spiders && c.result.flies == flies
         })
     }
@@ -119,7 +136,8 @@ pub fn run(experiment: &Experiment, progress: &dyn Progress) -> Result<RunResult
         tasks
             .par_iter()
             .map(|&(m, scenario)| {
-                let method = &experiment.methods[m];
+                let run = &experiment.methods[m];
+                let method = &run.method;
                 let policy = |scenario: &Scenario| method.policy(scenario);
                 // Fail before spawning workers if the method cannot serve the cell.
                 policy(&scenario)?;
@@ -132,11 +150,13 @@ pub fn run(experiment: &Experiment, progress: &dyn Progress) -> Result<RunResult
                     &|| progress.episode_done(),
                 );
                 let summary = Summary::of(&episodes, scenario.flies());
-                let result =
+                let mut result =
                     CellResult::new(&method.name(), &label, &scenario, config.seed, &summary);
+                result.training_seed = run.seed;
                 progress.cell_done(&result);
                 Ok(CellOutcome {
                     method: m,
+                    seed: run.seed,
                     scenario,
                     episodes,
                     result,
@@ -146,10 +166,22 @@ pub fn run(experiment: &Experiment, progress: &dyn Progress) -> Result<RunResult
     })?;
     let optima = pool.install(|| optima(experiment))?;
     Ok(RunResults {
-        methods: experiment.methods.iter().map(|m| m.name()).collect(),
+        methods: method_names(experiment),
         cells,
         optima,
     })
+}
+
+/// The experiment's method names in configuration order, each once.
+pub fn method_names(experiment: &Experiment) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    for run in &experiment.methods {
+        let name = run.name();
+        if !names.contains(&name) {
+            names.push(name);
+        }
+    }
+    names
 }
 
 /// Solves every cell within the configured size exactly.

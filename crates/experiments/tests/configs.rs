@@ -77,6 +77,7 @@ fn every_shipped_experiment_configuration_validates() {
         "joint.toml",
         "learned-smoke.toml",
         "full-budget.toml",
+        "seeds10.toml",
     ] {
         let experiment = config(name)
             .validate()

@@ -86,6 +86,7 @@ fn learned_grid(
         },
         training: pursuit_experiments::TrainingConfig {
             layout,
+            seeds: vec![1],
             ..Default::default()
         },
         ..Default::default()
@@ -105,7 +106,7 @@ fn run_with_models_from(
     let mut loaded = pursuit_experiments::ExperimentConfig {
         training: pursuit_experiments::TrainingConfig {
             models: Some(dir.to_path_buf()),
-            ..Default::default()
+            ..config.training.clone()
         },
         ..config
     }
@@ -208,6 +209,7 @@ fn the_ablation_writes_table_one_and_figure_three_and_resumes() {
         episodes: 20,
         out: dir.clone(),
         mappo: tiny_mappo(),
+        seeds: vec![1, 2],
         ..AblationConfig::default()
     };
     let ablation = config.validate().unwrap();
@@ -215,8 +217,8 @@ fn the_ablation_writes_table_one_and_figure_three_and_resumes() {
     let results = run_ablation(&ablation, &progress).unwrap();
     assert_eq!(
         progress.0.load(std::sync::atomic::Ordering::Relaxed),
-        3 * 2,
-        "two updates per variant"
+        3 * 2 * 2,
+        "two updates per variant and seed"
     );
     let methods: Vec<_> = results
         .evaluation
@@ -226,8 +228,19 @@ fn the_ablation_writes_table_one_and_figure_three_and_resumes() {
         .collect();
     assert_eq!(
         methods,
-        ["mappo", "mappo-closest", "mappo-baseline", "closest"]
+        [
+            "mappo",
+            "mappo",
+            "mappo-closest",
+            "mappo-closest",
+            "mappo-baseline",
+            "mappo-baseline",
+            "closest"
+        ]
     );
+    let seeds: Vec<_> = results.evaluation.cells.iter().map(|c| c.seed).collect();
+    assert_eq!(seeds[..2], [Some(1), Some(2)]);
+    assert_eq!(seeds[6], None);
     let files = write_ablation(&dir, &ablation, &results, 1.0).unwrap();
     for file in &files {
         assert!(
@@ -238,13 +251,16 @@ fn the_ablation_writes_table_one_and_figure_three_and_resumes() {
     for name in [
         "fig3_reward.png",
         "fig3_length.svg",
-        "curve_mappo-baseline.csv",
+        "curve_mappo-baseline_seed-2.csv",
     ] {
         assert!(files.iter().any(|f| f.to_str() == Some(name)), "{name}");
     }
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(report.contains("## Table I"));
     assert!(report.contains("| mappo-closest |"));
+    // The ordering is decided by seed-level intervals, and says so.
+    assert!(report.contains("Ordering by mean episode length"), "{report}");
+    assert!(report.contains("interval over training seeds"), "{report}");
     let saved =
         AblationConfig::from_toml(&std::fs::read_to_string(dir.join("config.toml")).unwrap())
             .unwrap();
@@ -252,7 +268,7 @@ fn the_ablation_writes_table_one_and_figure_three_and_resumes() {
 
     // A second run finds every variant trained and gives the same table.
     let again = run_ablation(&ablation, &Count(Default::default())).unwrap();
-    assert!(again.trainings.iter().all(|(_, t)| t.reused));
+    assert!(again.trainings.iter().all(|t| t.trained.reused));
     let table = |r: &pursuit_experiments::AblationResults| -> Vec<_> {
         r.evaluation
             .cells
@@ -301,7 +317,7 @@ fn the_grid_trains_learned_methods_per_cell_and_resumes() {
     let trainings =
         pursuit_experiments::train_learned(&mut experiment, &Count(Default::default())).unwrap();
     assert_eq!(trainings.len(), 2);
-    assert!(dir.join("models/mappo/2x1/model/model.toml").is_file());
+    assert!(dir.join("models/mappo/seed-1/2x1/model/model.toml").is_file());
     let results = pursuit_experiments::run(&experiment, &pursuit_experiments::Silent).unwrap();
     assert_eq!(results.cells.len(), 4);
 
@@ -344,8 +360,8 @@ fn per_spider_count_trains_one_model_per_spider_count_for_every_fly_count() {
             (2, mix)
         ]
     );
-    assert!(dir.join("models/mappo/2x1-3/model/model.toml").is_file());
-    assert!(dir.join("models/dqn/1x1-3/model/model.toml").is_file());
+    assert!(dir.join("models/mappo/seed-1/2x1-3/model/model.toml").is_file());
+    assert!(dir.join("models/dqn/seed-1/1x1-3/model/model.toml").is_file());
     let results = pursuit_experiments::run(&experiment, &pursuit_experiments::Silent).unwrap();
     assert_eq!(results.cells.len(), 12);
     // With two of the paper's methods the run folder draws them alone too.
@@ -407,4 +423,103 @@ fn trainings_do_not_depend_on_the_thread_count() {
         (curves, lengths(&results))
     };
     assert_eq!(run(1), run(3));
+}
+
+#[test]
+fn training_seeds_are_runs_of_their_own_with_seed_level_statistics() {
+    let dir = temp("seeds");
+    let config = pursuit_experiments::ExperimentConfig {
+        training: pursuit_experiments::TrainingConfig {
+            layout: pursuit_experiments::Layout::PerCell,
+            seeds: vec![4, 9],
+            ..Default::default()
+        },
+        ..learned_grid(
+            &dir,
+            vec![1],
+            vec![1, 2],
+            &["random", "closest", "mappo"],
+            pursuit_experiments::Layout::PerCell,
+        )
+    };
+    let mut experiment = config.validate().unwrap();
+    let trainings =
+        pursuit_experiments::train_learned(&mut experiment, &Count(Default::default())).unwrap();
+    let trained: Vec<_> = trainings
+        .iter()
+        .map(|t| (t.seed, t.scenario.flies()))
+        .collect();
+    assert_eq!(trained, [(4, 1), (4, 2), (9, 1), (9, 2)]);
+    assert!(dir.join("models/mappo/seed-9/1x2/model/model.toml").is_file());
+    let results = pursuit_experiments::run(&experiment, &pursuit_experiments::Silent).unwrap();
+    // One row per (method, cell, training seed); planners have no training seed.
+    let rows: Vec<_> = results
+        .cells
+        .iter()
+        .map(|c| (c.result.method.as_str(), c.result.flies, c.result.training_seed))
+        .collect();
+    assert_eq!(
+        rows,
+        [
+            ("random", 1, None),
+            ("random", 2, None),
+            ("closest", 1, None),
+            ("closest", 2, None),
+            ("mappo", 1, Some(4)),
+            ("mappo", 2, Some(4)),
+            ("mappo", 1, Some(9)),
+            ("mappo", 2, Some(9)),
+        ]
+    );
+    let files = pursuit_experiments::write_run(&dir, &experiment, &results, 0.0).unwrap();
+    let json: pursuit_experiments::ResultsFile =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
+    let summary = json
+        .summaries
+        .iter()
+        .find(|s| s.method == "mappo" && s.flies == 2)
+        .unwrap();
+    assert_eq!(summary.seeds, [Some(4), Some(9)]);
+    let per_seed: Vec<f64> = results
+        .runs("mappo", 1, 2)
+        .map(|c| c.result.mean_length)
+        .collect();
+    assert_eq!(summary.length.per_seed, per_seed);
+    assert_eq!(summary.length.mean.estimate, (per_seed[0] + per_seed[1]) / 2.0);
+    // A bootstrap over two seeds' means lies between them.
+    let (lo, hi) = (per_seed[0].min(per_seed[1]), per_seed[0].max(per_seed[1]));
+    assert!(summary.length.mean.low >= lo && summary.length.mean.high <= hi);
+    let vs_closest = json
+        .paired
+        .iter()
+        .find(|d| d.method == "mappo" && d.reference == "closest" && d.flies == 1)
+        .unwrap();
+    assert_eq!(vs_closest.test, pursuit_experiments::Test::SeedsAgainstRun);
+    assert!(vs_closest.seed_interval.is_some());
+    assert!(json.aggregates.is_some(), "random is in the run");
+    assert!(files.written.iter().any(|f| f.ends_with("profile.png")));
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("## Training seeds"), "{report}");
+    assert!(report.contains("| seed 4 | seed 9 |"), "{report}");
+    assert!(report.contains("IQM"), "{report}");
+    // The marl-eval export holds every episode of every run.
+    let export: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join(pursuit_experiments::MARL_EVAL_FILE)).unwrap(),
+    )
+    .unwrap();
+    let task = &export["spiders-and-flies"]["custom_1x2"];
+    assert_eq!(
+        task["mappo"]["seed_9"]["absolute_metrics"]["episode_length"]
+            .as_array()
+            .unwrap()
+            .len(),
+        10
+    );
+    assert!(task["closest"]["planner"]["absolute_metrics"]["return"].is_array());
+    // Loading the run folder's models finds each seed's, in order.
+    assert_eq!(
+        lengths(&run_with_models_from(config, &dir)),
+        lengths(&results)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -7,15 +7,39 @@ pub struct Point {
     pub x: f64,
     /// Position on the vertical axis (for example a mean).
     pub y: f64,
-    /// Half-width of the interval drawn around `y` (for example of a 95% confidence interval);
-    /// `0.0` draws no band at this point. Must not be negative.
-    pub ci: f64,
+    /// How far the interval drawn around `y` reaches below it (for example the lower half of a
+    /// 95% confidence interval); `0.0` with `above` `0.0` draws no band at this point. Must not be
+    /// negative.
+    pub below: f64,
+    /// How far the interval reaches above `y`. Must not be negative.
+    pub above: f64,
 }
 
 impl Point {
-    /// A point with an interval of half-width `ci` around `y`.
+    /// A point with a symmetric interval of half-width `ci` around `y`.
     pub fn new(x: f64, y: f64, ci: f64) -> Self {
-        Self { x, y, ci }
+        Self {
+            x,
+            y,
+            below: ci,
+            above: ci,
+        }
+    }
+
+    /// A point with the interval `[low, high]` around `y` (for example a percentile bootstrap
+    /// interval, which need not be symmetric); `low ≤ y ≤ high` is expected.
+    pub fn between(x: f64, y: f64, low: f64, high: f64) -> Self {
+        Self {
+            x,
+            y,
+            below: y - low,
+            above: high - y,
+        }
+    }
+
+    /// The interval's lower and upper ends.
+    pub fn interval(&self) -> (f64, f64) {
+        (self.y - self.below, self.y + self.above)
     }
 }
 

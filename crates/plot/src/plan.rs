@@ -196,16 +196,17 @@ fn validate_panel(panel: &Panel) -> Result<(), PlotError> {
     for series in &panel.series {
         for (i, p) in series.points.iter().enumerate() {
             let item = || format!("series {:?}, point {i}", series.label);
-            for (field, value) in [("x", p.x), ("y", p.y), ("ci", p.ci)] {
+            let fields = [("x", p.x), ("y", p.y), ("below", p.below), ("above", p.above)];
+            for (field, value) in fields {
                 if !value.is_finite() {
                     return Err(not_finite(item(), field, value));
                 }
             }
-            if p.ci < 0.0 {
+            if let Some(value) = [p.below, p.above].into_iter().find(|v| *v < 0.0) {
                 return Err(PlotError::NegativeCi {
                     panel: panel.title.clone(),
                     item: item(),
-                    value: p.ci,
+                    value,
                 });
             }
         }
@@ -316,7 +317,7 @@ fn y_axes(figure: &Figure, max_ticks: usize) -> Result<Vec<Axis>, PlotError> {
     let axis_for = |panels: &[Panel]| -> Result<Axis, PlotError> {
         let ys = panels.iter().flat_map(|p| {
             let points = p.series.iter().flat_map(|s| s.points.iter());
-            let edges = points.flat_map(|q| [q.y - q.ci, q.y, q.y + q.ci]);
+            let edges = points.flat_map(|q| [q.y - q.below, q.y, q.y + q.above]);
             edges.chain(p.markers.iter().map(|m| m.y))
         });
         if figure.log_y {

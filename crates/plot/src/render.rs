@@ -168,15 +168,15 @@ fn band<DB: DrawingBackend>(
     colour: RGBColor,
 ) -> Vec<DynElement<'static, DB, (f64, f64)>> {
     let points = &series.points;
-    if points.iter().all(|p| p.ci == 0.0) {
+    if points.iter().all(|p| p.below == 0.0 && p.above == 0.0) {
         return Vec::new();
     }
     if let [p] = points.as_slice() {
-        let bar = [(p.x, y.place(p.y - p.ci)), (p.x, y.place(p.y + p.ci))];
+        let bar = [(p.x, y.place(p.y - p.below)), (p.x, y.place(p.y + p.above))];
         return vec![PathElement::new(bar, colour.mix(0.6).stroke_width(LINE_WIDTH)).into_dyn()];
     }
-    let upper = points.iter().map(|p| (p.x, y.place(p.y + p.ci)));
-    let lower = points.iter().rev().map(|p| (p.x, y.place(p.y - p.ci)));
+    let upper = points.iter().map(|p| (p.x, y.place(p.y + p.above)));
+    let lower = points.iter().rev().map(|p| (p.x, y.place(p.y - p.below)));
     let outline: Vec<(f64, f64)> = upper.chain(lower).collect();
     vec![Polygon::new(outline, colour.mix(BAND_ALPHA).filled()).into_dyn()]
 }

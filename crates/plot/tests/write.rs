@@ -275,10 +275,10 @@ fn nan_and_infinite_values_are_refused_with_where_they_are() {
     );
 
     let mut f = figure();
-    f.panels[0].series[0].points[0].ci = f64::INFINITY;
+    f.panels[0].series[0].points[0].above = f64::INFINITY;
     assert!(matches!(
         error_of(&f),
-        PlotError::NotFinite { field: "ci", .. }
+        PlotError::NotFinite { field: "above", .. }
     ));
 
     let mut f = figure();
@@ -292,7 +292,7 @@ fn nan_and_infinite_values_are_refused_with_where_they_are() {
 #[test]
 fn negative_ci_is_refused() {
     let mut f = figure();
-    f.panels[0].series[0].points[0].ci = -1.0;
+    f.panels[0].series[0].points[0].below = -1.0;
     assert!(matches!(
         error_of(&f),
         PlotError::NegativeCi { value: -1.0, .. }
