@@ -157,7 +157,11 @@ fn under_ma_gym_spiders_share_cells_and_the_lowest_identity_is_credited() {
             hits += 1;
         }
     }
-    assert!(hits > 0);
+    // The fly lands on the spiders' cell when it picks Down, with probability
+    // 0.2: hits are Binomial(200, 0.2), mean 40 and standard deviation 5.7,
+    // so 15..=65 holds but for a chance below 1e-4 (the seeds are fixed, so
+    // the outcome is too), and fails if captures never or always happen.
+    assert!((15..=65).contains(&hits), "{hits} captures in 200 steps");
 }
 
 #[test]
