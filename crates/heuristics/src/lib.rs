@@ -61,7 +61,8 @@ impl Heuristic {
 /// The greedy step: for each available action in index order, the Manhattan
 /// distance from the cell it leads to (off the grid: infinite; other spiders
 /// are ignored) to the nearest of `targets`; the smallest wins, ties going to
-/// the lowest action index. With no targets, the first action.
+/// the lowest action index. With no targets (or no action that stays on the
+/// grid), the first action, `Up`, even where it leaves the grid.
 #[inline]
 pub fn greedy_action(
     rules: &Rules,
@@ -109,7 +110,8 @@ impl Policy for RandomPolicy {
     }
 }
 
-/// Every spider steps greedily towards its closest free fly ([`greedy_action`]).
+/// Every spider steps greedily towards its closest free fly ([`greedy_action`]);
+/// with every fly captured, every spider chooses `Up`.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ClosestPolicy;
 
@@ -122,7 +124,8 @@ impl Policy for ClosestPolicy {
 }
 
 /// Every spider steps greedily towards the fly that the Hungarian allocation
-/// of SPEC section 3 assigns it, computed on the state at the start of the step.
+/// of SPEC section 3 assigns it, computed on the state at the start of the step;
+/// with every fly captured, every spider chooses `Up`.
 #[derive(Clone, Debug, Default)]
 pub struct HungarianGreedy {
     allocator: Allocator,
