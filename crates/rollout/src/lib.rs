@@ -13,8 +13,10 @@
 //!
 //! A key design decision of this crate is that candidates are compared on
 //! *common random numbers*: `K` sample generators are seeded once per
-//! decision from `K` draws of the policy's generator, and sample `k` replays
-//! the same generator for every candidate of every spider, so the difference
+//! decision from `K` draws of the policy's generator (sample `k` is
+//! `SimRng::seed_from_u64(next_u64())` with its first `u32` drawn, which
+//! primes its buffer), and sample `k` replays the same generator from that
+//! point for every candidate of every spider, so the difference
 //! between two candidates' scores is the effect of the action, not sampling
 //! noise. Two consequences are exploited, neither of which changes a
 //! decision: the score of "spider `i` on its base action" is exactly the

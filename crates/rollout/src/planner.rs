@@ -16,6 +16,10 @@ use crate::simulate::{Simulator, copy_state};
 /// generator for the flies of deduplication probes, whose flies nobody
 /// reads), so [`Policy::reset`] has nothing to clear and a planner reused
 /// across episodes decides exactly as a fresh one.
+///
+/// On a finished state (every fly captured, or `t = max_steps`) it returns
+/// the base policy's actions (`Up` for every spider when no fly is free) and
+/// draws nothing from the generator.
 #[derive(Clone, Debug)]
 pub struct Rollout {
     config: ValidRolloutConfig,

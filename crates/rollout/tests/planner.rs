@@ -151,25 +151,49 @@ fn a_spider_next_to_a_fly_moves_onto_it() {
 }
 
 #[test]
-fn finished_states_do_not_panic() {
+fn finished_states_get_the_base_actions_and_draw_nothing() {
     let scenario = Scenario::paper(2, 2).unwrap();
-    let mut rng = SimRng::seed_from_u64(0);
-    let mut state = State::random(&scenario, &mut rng);
-    let mut truncated = state.clone();
-    state.active.fill(false);
-    truncated.t = scenario.rules().max_steps;
+    let rules = scenario.rules();
+    // Spider 0 on the top row, so that `Up` leaves the grid.
+    let running = State::from_cells(
+        &scenario,
+        vec![Cell::new(4, 9), Cell::new(2, 2)],
+        vec![Cell::new(7, 9), Cell::new(2, 6)],
+    )
+    .unwrap();
+    let mut captured = running.clone();
+    captured.active.fill(false);
+    let mut truncated = running.clone();
+    truncated.t = rules.max_steps;
+    // With every fly captured the base policies choose `Up`; at the step
+    // limit, their greedy steps (spider 0 right towards fly 0, spider 1 up
+    // towards fly 1).
+    let cases = [
+        (&captured, [Action::Up, Action::Up]),
+        (&truncated, [Action::Right, Action::Up]),
+    ];
     for config in [
         small(),
         RolloutConfig {
             search: Search::Joint,
             ..small()
         },
+        RolloutConfig {
+            base: BasePolicy::HungarianGreedy,
+            ..small()
+        },
     ] {
         let mut policy = planner(config, &scenario);
-        for s in [&state, &truncated] {
+        for (state, expected) in cases {
+            let mut rng = SimRng::seed_from_u64(0);
             let mut actions = [Action::Stay; 2];
-            policy.act(&scenario, s, &mut rng, &mut actions);
-            assert!(actions.iter().all(|a| Action::MOVES.contains(a)));
+            policy.act(&scenario, state, &mut rng, &mut actions);
+            assert_eq!(actions, expected, "{config:?}, {state:?}");
+            assert_eq!(
+                rng,
+                SimRng::seed_from_u64(0),
+                "a finished state drew samples"
+            );
         }
     }
 }
