@@ -173,7 +173,24 @@ fn single_points_and_marker_only_panels_draw() {
     let mut f = figure();
     f.panels[0].series = vec![line("alpha", &[(3.0, 2.0, 1.0)])];
     f.panels[1].series.clear();
-    svg_string(&f).unwrap();
+    let svg = svg_string(&f).unwrap();
+    // One legend entry each, and both panels titled.
+    for label in ["alpha", "best", "left panel", "right panel"] {
+        assert_eq!(count(&svg, label), 1, "{label}");
+    }
+    // The single point is drawn (a dot), and the panel without series draws
+    // its markers: a second one there adds its two polygons (halo and core).
+    let tags = |svg: &str, tag: &str| svg.matches(tag).count();
+    let mut without_point = f.clone();
+    without_point.panels[0].series[0].points.clear();
+    let other = svg_string(&without_point).unwrap();
+    assert_eq!(tags(&svg, "<circle"), tags(&other, "<circle") + 1);
+    let mut two_markers = f.clone();
+    two_markers.panels[1]
+        .markers
+        .push(Marker::new("best", 2.5, 22.0));
+    let other = svg_string(&two_markers).unwrap();
+    assert_eq!(tags(&other, "<polygon"), tags(&svg, "<polygon") + 2);
 }
 
 #[test]
