@@ -137,7 +137,9 @@ fn proximity_when_another_spider_captured_the_target() {
     assert_eq!(world.report.captured_by[0], Some(1));
     assert!(close(c[0].proximity, 0.3));
     assert!(close(c[1].proximity, 0.3));
-    assert!(c[1].capture > 0.0 && c[0].capture == 0.0);
+    // The capture is spider 1's alone, at t = 1: 50 · (1 − 1/500)².
+    let at_t1 = 50.0 * (1.0 - 1.0 / 500.0_f32).powi(2);
+    assert!(close(c[1].capture, at_t1) && c[0].capture == 0.0, "{c:?}");
 }
 
 #[test]
@@ -154,7 +156,11 @@ fn proximity_to_a_fly_captured_on_landing() {
     assert_eq!(world.report.captured_by[0], Some(0));
     // Distance 2 before, 0 to the capture cell after.
     assert!(close(c[0].proximity, 0.6));
-    assert!(c[0].capture > 0.0);
+    // Credited to the spider, at t = 1 of the default 500 steps.
+    assert!(
+        close(c[0].capture, 50.0 * (1.0 - 1.0 / 500.0_f32).powi(2)),
+        "{c:?}"
+    );
 }
 
 #[test]
