@@ -90,40 +90,43 @@ fn simulate(
     }
 }
 
-/// A candidate first step's score: its cost summed over the samples, each
-/// sample replayed from the same point.
-fn score(
-    scenario: &Scenario,
-    state: &State,
-    first: &[Action],
-    samples: &[SimRng],
+/// One decision: the state, its sampled fly futures and the horizon.
+struct Decision<'a> {
+    scenario: &'a Scenario,
+    state: &'a State,
+    samples: &'a [SimRng],
     depth: Option<u32>,
-) -> u64 {
-    samples
-        .iter()
-        .map(|sample| simulate(scenario, state, first, sample.clone(), depth))
-        .sum()
+}
+
+impl Decision<'_> {
+    /// Every spider's `closest` action.
+    fn base(&self) -> Vec<Action> {
+        (0..self.state.spiders.len())
+            .map(|i| closest_action(self.scenario.rules(), self.state, i))
+            .collect()
+    }
+
+    /// A candidate first step's score: its cost summed over the samples,
+    /// each sample replayed from the same point.
+    fn score(&self, first: &[Action]) -> u64 {
+        self.samples
+            .iter()
+            .map(|sample| simulate(self.scenario, self.state, first, sample.clone(), self.depth))
+            .sum()
+    }
 }
 
 /// Agent-by-agent rollout: spiders in identity order, each trying every
 /// available action with the earlier choices fixed and the later spiders on
 /// their base actions; ties keep the base action, then the lowest index.
-fn reference_agent_by_agent(
-    scenario: &Scenario,
-    state: &State,
-    samples: &[SimRng],
-    depth: Option<u32>,
-) -> Vec<Action> {
-    let rules = scenario.rules();
-    let base: Vec<Action> = (0..state.spiders.len())
-        .map(|i| closest_action(rules, state, i))
-        .collect();
+fn reference_agent_by_agent(d: &Decision<'_>) -> Vec<Action> {
+    let base = d.base();
     let mut joint = base.clone();
     for i in 0..joint.len() {
-        let mut best = (score(scenario, state, &joint, samples, depth), base[i]);
-        for &action in Action::available(rules) {
+        let mut best = (d.score(&joint), base[i]);
+        for &action in Action::available(d.scenario.rules()) {
             joint[i] = action;
-            let s = score(scenario, state, &joint, samples, depth);
+            let s = d.score(&joint);
             if s < best.0 {
                 best = (s, action);
             }
@@ -135,22 +138,16 @@ fn reference_agent_by_agent(
 
 /// Joint rollout: every joint first step in lexicographic order (spider 0
 /// most significant); ties keep the base joint action, then the first.
-fn reference_joint(
-    scenario: &Scenario,
-    state: &State,
-    samples: &[SimRng],
-    depth: Option<u32>,
-) -> Vec<Action> {
-    let rules = scenario.rules();
-    let available = Action::available(rules);
-    let n = state.spiders.len();
-    let base: Vec<Action> = (0..n).map(|i| closest_action(rules, state, i)).collect();
-    let mut best = (score(scenario, state, &base, samples, depth), base);
+fn reference_joint(d: &Decision<'_>) -> Vec<Action> {
+    let available = Action::available(d.scenario.rules());
+    let n = d.state.spiders.len();
+    let base = d.base();
+    let mut best = (d.score(&base), base);
     for index in 0..available.len().pow(n as u32) {
         let joint: Vec<Action> = (0..n)
             .map(|i| available[index / available.len().pow((n - 1 - i) as u32) % available.len()])
             .collect();
-        let s = score(scenario, state, &joint, samples, depth);
+        let s = d.score(&joint);
         if s < best.0 {
             best = (s, joint);
         }
@@ -189,13 +186,11 @@ fn tiny(preset: Preset) -> Rules {
     }
 }
 
-/// Compares the planner with `reference` on random states of every preset;
-/// returns how many decisions differ from the base policy's, so that a
-/// caller can check the comparison is not vacuous.
-fn compare(
-    config: RolloutConfig,
-    reference: fn(&Scenario, &State, &[SimRng], Option<u32>) -> Vec<Action>,
-) -> usize {
+/// Checks the planner against `reference` on random states of every preset,
+/// and that the comparison is not vacuous: the planner overrides the base
+/// policy often enough (about 200 of the 450 decisions at these settings) to
+/// test the search, not just the base policy.
+fn check(config: RolloutConfig, reference: fn(&Decision<'_>) -> Vec<Action>) {
     let depth = (config.horizon == Horizon::Fixed).then_some(config.depth);
     let valid = config.validate().unwrap();
     let mut improved = 0;
@@ -206,18 +201,24 @@ fn compare(
         {
             let mut rng = SimRng::seed_from_u64(1000 + k as u64);
             let samples = sample_generators(&mut rng.clone(), config.samples);
-            let expected = reference(&scenario, &state, &samples, depth);
+            let decision = Decision {
+                scenario: &scenario,
+                state: &state,
+                samples: &samples,
+                depth,
+            };
+            let expected = reference(&decision);
             let mut planner = Rollout::new(valid, &scenario).unwrap();
             let mut actions = vec![Action::Up; scenario.spiders()];
             planner.act(&scenario, &state, &mut rng, &mut actions);
             assert_eq!(actions, expected, "{preset}, state {k}: {state:?}");
-            let base: Vec<Action> = (0..scenario.spiders())
-                .map(|i| closest_action(scenario.rules(), &state, i))
-                .collect();
-            improved += usize::from(actions != base);
+            improved += usize::from(actions != decision.base());
         }
     }
-    improved
+    assert!(
+        improved > 50,
+        "only {improved} decisions differ from the base policy"
+    );
 }
 
 #[test]
@@ -227,27 +228,13 @@ fn agent_by_agent_rollout_matches_a_plain_reference_over_the_same_futures() {
         depth: 4,
         ..RolloutConfig::default()
     };
-    let improved = compare(config, reference_agent_by_agent);
-    // The planner overrides the base policy often enough for the comparison
-    // to test the search, not just the base policy.
-    assert!(
-        improved > 50,
-        "only {improved} decisions differ from the base policy"
-    );
-}
-
-#[test]
-fn agent_by_agent_rollout_to_the_episode_end_matches_the_reference() {
-    let config = RolloutConfig {
+    check(config, reference_agent_by_agent);
+    let to_the_end = RolloutConfig {
         samples: 3,
         horizon: Horizon::Episode,
         ..RolloutConfig::default()
     };
-    let improved = compare(config, reference_agent_by_agent);
-    assert!(
-        improved > 50,
-        "only {improved} decisions differ from the base policy"
-    );
+    check(to_the_end, reference_agent_by_agent);
 }
 
 #[test]
@@ -258,9 +245,5 @@ fn joint_rollout_matches_an_exhaustive_reference_over_the_same_futures() {
         search: Search::Joint,
         ..RolloutConfig::default()
     };
-    let improved = compare(config, reference_joint);
-    assert!(
-        improved > 50,
-        "only {improved} decisions differ from the base policy"
-    );
+    check(config, reference_joint);
 }
