@@ -119,7 +119,9 @@ pub fn run(args: &AblationArgs) -> Result<()> {
     let wall = started.elapsed().as_secs_f64();
     bars.evaluation.finish_and_clear();
     let files = write_ablation(&config.out, &ablation, &results, wall)?;
-    println!("ablation in {wall:.1} s; Table I (learned: mean over seeds [95% interval over seeds]):");
+    println!(
+        "ablation in {wall:.1} s; Table I (learned: mean over seeds [95% interval over seeds]):"
+    );
     let summaries = pursuit_experiments::seed_summaries(&results.evaluation, &config.statistics);
     for s in &summaries {
         println!(

@@ -9,8 +9,8 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pursuit_experiments::{
-    CellResult, Experiment, ExperimentConfig, Progress, TrainProgress, Trained, run,
-    train_learned, training_jobs, write_run,
+    CellResult, Experiment, ExperimentConfig, Progress, TrainProgress, Trained, run, train_learned,
+    training_jobs, write_run,
 };
 use pursuit_learn::CurvePoint;
 

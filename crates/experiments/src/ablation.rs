@@ -415,7 +415,14 @@ pub fn write_ablation(
     }
     let figures = write_fig3(dir, ablation, results)?;
     written.extend(figures.iter().map(|(_, f)| PathBuf::from(f)));
-    let md = report(ablation, results, &summaries, &paired, wall_seconds, &figures);
+    let md = report(
+        ablation,
+        results,
+        &summaries,
+        &paired,
+        wall_seconds,
+        &figures,
+    );
     put(&mut written, "report.md", &md)?;
     Ok(written)
 }
@@ -604,7 +611,12 @@ fn report(
     let names: Vec<&str> = ablation.variants.iter().map(|(n, _)| n.as_str()).collect();
     let steps: Vec<(String, Option<&'static str>)> = names
         .windows(2)
-        .map(|w| (format!("`{}` against `{}`", w[0], w[1]), ordering(paired, w[0], w[1])))
+        .map(|w| {
+            (
+                format!("`{}` against `{}`", w[0], w[1]),
+                ordering(paired, w[0], w[1]),
+            )
+        })
         .collect();
     let holds = steps.iter().all(|(_, o)| *o == Some("shorter"));
     let _ = writeln!(
@@ -629,7 +641,10 @@ fn report(
          significant: p < 0.05, one test per method on the one cell (the tests of the \
          grid's report).\n"
     );
-    let _ = writeln!(md, "| method | difference | over seeds | over episodes | p | significant |");
+    let _ = writeln!(
+        md,
+        "| method | difference | over seeds | over episodes | p | significant |"
+    );
     let _ = writeln!(md, "|---|---|---|---|---|---|");
     for d in paired.iter().filter(|d| d.reference == *reference) {
         let _ = writeln!(

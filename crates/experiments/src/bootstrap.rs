@@ -75,10 +75,15 @@ impl Bootstrap {
     /// one task, the plain bootstrap).
     ///
     /// Tasks with no runs are left empty in every resample.
-    pub fn stratified(&self, tasks: &[Vec<f64>], statistic: impl Fn(&[Vec<f64>]) -> f64) -> Interval {
+    pub fn stratified(
+        &self,
+        tasks: &[Vec<f64>],
+        statistic: impl Fn(&[Vec<f64>]) -> f64,
+    ) -> Interval {
         let estimate = statistic(tasks);
         let mut rng = self.rng();
-        let mut resample: Vec<Vec<f64>> = tasks.iter().map(|t| Vec::with_capacity(t.len())).collect();
+        let mut resample: Vec<Vec<f64>> =
+            tasks.iter().map(|t| Vec::with_capacity(t.len())).collect();
         let mut values = Vec::with_capacity(self.resamples);
         for _ in 0..self.resamples {
             for (task, drawn) in tasks.iter().zip(&mut resample) {
@@ -222,7 +227,11 @@ pub fn probability_lower(x: &[Vec<f64>], y: &[Vec<f64>]) -> f64 {
         total += wins / (xs.len() * ys.len()) as f64;
         tasks += 1;
     }
-    if tasks == 0 { 0.5 } else { total / tasks as f64 }
+    if tasks == 0 {
+        0.5
+    } else {
+        total / tasks as f64
+    }
 }
 
 /// The share of all runs (every task weighted by its runs) whose score
@@ -247,7 +256,10 @@ mod tests {
     #[test]
     fn iqm_matches_trimmed_means() {
         // Eight values: the middle four are 3, 4, 5, 6.
-        assert_eq!(iqm(&tasks(&[&[8.0, 1.0, 2.0, 7.0], &[3.0, 6.0, 4.0, 5.0]])), 4.5);
+        assert_eq!(
+            iqm(&tasks(&[&[8.0, 1.0, 2.0, 7.0], &[3.0, 6.0, 4.0, 5.0]])),
+            4.5
+        );
         // Five values: cuts at 1.25 and 3.75 give 0.75·2 + 3 + 0.75·4 over 2.5.
         let five = iqm(&tasks(&[&[1.0, 2.0, 3.0, 4.0, 100.0]]));
         assert!((five - (0.75 * 2.0 + 3.0 + 0.75 * 4.0) / 2.5).abs() < 1e-12);
@@ -283,10 +295,23 @@ mod tests {
         assert_eq!(i, b.mean(&values));
         assert!((i.estimate - 10.7).abs() < 1e-12);
         // Percentile bootstrap of a mean lies within the sample's range and around its mean.
-        assert!(i.low > 9.5 && i.low < 10.7 && i.high > 10.7 && i.high < 12.5, "{i:?}");
-        // Constant samples have no spread; distinct seeds give (slightly) different intervals.
-        assert_eq!(b.mean(&[4.0; 5]), Interval { estimate: 4.0, low: 4.0, high: 4.0 });
-        assert_ne!(Bootstrap { seed: 4, ..b }.mean(&values), i);
+        assert!(
+            i.low > 9.5 && i.low < 10.7 && i.high > 10.7 && i.high < 12.5,
+            "{i:?}"
+        );
+        // Constant samples have no spread.
+        assert_eq!(
+            b.mean(&[4.0; 5]),
+            Interval {
+                estimate: 4.0,
+                low: 4.0,
+                high: 4.0
+            }
+        );
+        // The seed drives the resampling: with many distinct values (so that the resampled
+        // means are nearly continuous) two seeds give different interval ends.
+        let many: Vec<f64> = (0..50).map(|k| f64::from(k * k % 37)).collect();
+        assert_ne!(Bootstrap { seed: 4, ..b }.mean(&many), b.mean(&many));
     }
 
     #[test]

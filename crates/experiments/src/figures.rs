@@ -9,8 +9,8 @@ use std::path::Path;
 use pursuit_plot::{Figure, Marker, Panel, Point, Series, write_both};
 
 use crate::config::Experiment;
-use crate::report::interval_of;
 use crate::output::OutputError;
+use crate::report::interval_of;
 use crate::runner::RunResults;
 use crate::seeds::{Aggregates, SeedSummary, summary_of};
 

@@ -74,7 +74,9 @@ impl TrainingConfig {
             why,
         };
         if self.seeds.is_empty() {
-            return Err(invalid("the list is empty: give at least one training seed".into()));
+            return Err(invalid(
+                "the list is empty: give at least one training seed".into(),
+            ));
         }
         if let Some((i, seed)) = self
             .seeds
@@ -82,7 +84,9 @@ impl TrainingConfig {
             .enumerate()
             .find(|(i, s)| self.seeds[..*i].contains(s))
         {
-            return Err(invalid(format!("seed {seed} is listed twice (position {i})")));
+            return Err(invalid(format!(
+                "seed {seed} is listed twice (position {i})"
+            )));
         }
         Ok(())
     }
@@ -232,7 +236,13 @@ pub fn train_learned(
         jobs.par_iter()
             .enumerate()
             .map(|(index, job)| {
-                let dir = cell_dir(&config.out, &job.method, job.seed, &job.scenario, &job.fly_mix);
+                let dir = cell_dir(
+                    &config.out,
+                    &job.method,
+                    job.seed,
+                    &job.scenario,
+                    &job.fly_mix,
+                );
                 let learner = Learner::from_name(&job.method).expect("a learned method's name");
                 let spec = TrainSpec {
                     learner: learner_config(learner, &config.params, &job.fly_mix)?,
@@ -334,7 +344,11 @@ fn seed_folders(
 pub fn training_jobs(experiment: &Experiment) -> Result<Vec<TrainingJob>, ConfigError> {
     let config = &experiment.config;
     let mut jobs = Vec::new();
-    for method in config.methods.iter().filter(|m| LEARNED.contains(&m.as_str())) {
+    for method in config
+        .methods
+        .iter()
+        .filter(|m| LEARNED.contains(&m.as_str()))
+    {
         for &seed in &config.training.seeds {
             let job = |scenario: Scenario, fly_mix: Vec<usize>| TrainingJob {
                 method: method.clone(),
@@ -351,12 +365,13 @@ pub fn training_jobs(experiment: &Experiment) -> Result<Vec<TrainingJob>, Config
                 Layout::PerSpiderCount => {
                     let most = config.flies.iter().copied().max().unwrap_or(1);
                     for &n in &config.spiders {
-                        let scenario = Scenario::new(experiment.rules, n, most).map_err(
-                            |source| ConfigError::Env {
-                                key: "flies",
-                                source,
-                            },
-                        )?;
+                        let scenario =
+                            Scenario::new(experiment.rules, n, most).map_err(|source| {
+                                ConfigError::Env {
+                                    key: "flies",
+                                    source,
+                                }
+                            })?;
                         jobs.push(job(scenario, config.flies.clone()));
                     }
                 }

@@ -44,7 +44,9 @@ pub use markdown::markdown;
 pub use marl_eval::{ENV as MARL_EVAL_ENV, export as marl_eval_export};
 pub use method::{BUILTIN, Method, MethodError, MethodParams, builtin};
 pub use output::{MARL_EVAL_FILE, OutputError, RunFiles, write_run};
-pub use report::{Analysis, Gap, ResultsFile, TrainingRecord, analyse, csv, gaps, training_records};
+pub use report::{
+    Analysis, Gap, ResultsFile, TrainingRecord, analyse, csv, gaps, training_records,
+};
 pub use runner::{
     CellOutcome, Optimum, Progress, RunResults, Silent, method_names, rules_label, run,
 };

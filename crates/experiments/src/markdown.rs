@@ -172,7 +172,12 @@ fn comparison(
                 .find(|d| d.spiders == n && d.flies == m)
                 .map_or("–".into(), |d| diff_cell(d))
         });
-        let _ = writeln!(md, "{} against {reference}: {}.\n", method, tally_text(tally(&mine)));
+        let _ = writeln!(
+            md,
+            "{} against {reference}: {}.\n",
+            method,
+            tally_text(tally(&mine))
+        );
     }
 }
 
@@ -277,8 +282,10 @@ fn claims(md: &mut String, experiment: &Experiment, results: &RunResults, analys
 fn verdict(t: Tally) -> &'static str {
     match (t.shorter, t.longer, t.tied) {
         (_, 0, 0) => "holds on every cell counted",
-        (_, 0, _) => "is not contradicted on any cell (MAPPO is never significantly longer), \
-                      but not every cell shows a significant difference",
+        (_, 0, _) => {
+            "is not contradicted on any cell (MAPPO is never significantly longer), \
+                      but not every cell shows a significant difference"
+        }
         _ => "fails on the cells where MAPPO is significantly longer",
     }
 }
@@ -300,7 +307,10 @@ fn aggregates(md: &mut String, analysis: &Analysis) {
          ({cells} cells), with its 95% stratified-bootstrap interval (runs resampled within \
          each cell).\n"
     );
-    let _ = writeln!(md, "| method | runs per cell | IQM of the normalised score |");
+    let _ = writeln!(
+        md,
+        "| method | runs per cell | IQM of the normalised score |"
+    );
     let _ = writeln!(md, "|---|---|---|");
     for (method, interval) in &aggregates.iqm {
         let runs = analysis
@@ -319,10 +329,14 @@ fn aggregates(md: &mut String, analysis: &Analysis) {
         let _ = writeln!(md, "| X | Y | cells | P(X < Y) |");
         let _ = writeln!(md, "|---|---|---|---|");
         for i in &aggregates.improvement {
-            let cells = i
-                .spiders
-                .map_or("all".into(), |n| format!("{n} spiders"));
-            let _ = writeln!(md, "| {} | {} | {cells} | {} |", i.x, i.y, i.probability.format(3));
+            let cells = i.spiders.map_or("all".into(), |n| format!("{n} spiders"));
+            let _ = writeln!(
+                md,
+                "| {} | {} | {cells} | {} |",
+                i.x,
+                i.y,
+                i.probability.format(3)
+            );
         }
     }
     md.push('\n');

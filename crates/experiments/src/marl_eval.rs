@@ -34,7 +34,11 @@ pub fn export(experiment: &Experiment, results: &RunResults) -> Value {
         let run = cell.seed.map_or("planner".into(), |s| format!("seed_{s}"));
         let lengths: Vec<u32> = cell.episodes.iter().map(|e| e.length).collect();
         let returns: Vec<f64> = cell.episodes.iter().map(|e| e.team_reward).collect();
-        let success: Vec<u8> = cell.episodes.iter().map(|e| u8::from(e.terminated)).collect();
+        let success: Vec<u8> = cell
+            .episodes
+            .iter()
+            .map(|e| u8::from(e.terminated))
+            .collect();
         tasks
             .entry(task)
             .or_default()

@@ -70,7 +70,12 @@ pub struct RunResults {
 impl RunResults {
     /// The outcome of `method` (by name) on the cell with `spiders` × `flies`:
     /// its first run (a planner's only one).
-    pub fn find(&self, method: &str, spiders: usize, flies: usize) -> Option<&CellOutcome> {
+    pub fn find<'a>(
+        &'a self,
+        method: &'a str,
+        spiders: usize,
+        flies: usize,
+    ) -> Option<&'a CellOutcome> {
         self.runs(method, spiders, flies).next()
     }
 

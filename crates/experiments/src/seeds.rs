@@ -237,12 +237,24 @@ fn difference(
             };
             let interval = bootstrap.mean(&per_seed);
             let p = one_sample_p(&per_seed).expect("two runs or more");
-            (episodes.mean, episodes.ci95, Some(interval), p, Test::SeedsAgainstRun)
+            (
+                episodes.mean,
+                episodes.ci95,
+                Some(interval),
+                p,
+                Test::SeedsAgainstRun,
+            )
         }
         _ => {
             let interval = bootstrap.mean_difference(&ma, &mb);
             let p = welch_p(&ma, &mb).expect("two runs or more on each side");
-            (episodes.mean, episodes.ci95, Some(interval), p, Test::WelchSeeds)
+            (
+                episodes.mean,
+                episodes.ci95,
+                Some(interval),
+                p,
+                Test::WelchSeeds,
+            )
         }
     }
 }
@@ -250,12 +262,19 @@ fn difference(
 /// Paired differences in episode length of every method against
 /// `reference` on every cell both ran, each method's cells corrected
 /// together (Holm–Bonferroni at [`ALPHA`]).
-pub fn paired_lengths(results: &RunResults, reference: &str, bootstrap: &Bootstrap) -> Vec<PairedDiff> {
+pub fn paired_lengths(
+    results: &RunResults,
+    reference: &str,
+    bootstrap: &Bootstrap,
+) -> Vec<PairedDiff> {
     let mut out = Vec::new();
     for method in results.methods.iter().filter(|m| *m != reference) {
         let mut mine = Vec::new();
         for (n, m) in cells_of(results) {
-            let (a, b) = (lengths(results, method, n, m), lengths(results, reference, n, m));
+            let (a, b) = (
+                lengths(results, method, n, m),
+                lengths(results, reference, n, m),
+            );
             if a.is_empty() || b.is_empty() {
                 continue;
             }
@@ -334,8 +353,11 @@ pub fn normalised_scores(results: &RunResults, summaries: &[SeedSummary]) -> Opt
         return None;
     }
     let mut cells = Vec::new();
-    let mut methods: Vec<(String, Vec<Vec<f64>>)> =
-        results.methods.iter().map(|m| (m.clone(), Vec::new())).collect();
+    let mut methods: Vec<(String, Vec<Vec<f64>>)> = results
+        .methods
+        .iter()
+        .map(|m| (m.clone(), Vec::new()))
+        .collect();
     for (n, m) in cells_of(results) {
         let Some(random) = summary_of(summaries, "random", n, m) else {
             continue;
@@ -353,7 +375,13 @@ pub fn normalised_scores(results: &RunResults, summaries: &[SeedSummary]) -> Opt
         cells.push((n, m));
         for (method, tasks) in &mut methods {
             let runs = summary_of(summaries, method, n, m)
-                .map(|s| s.length.per_seed.iter().map(|x| (random - x) / (random - best)).collect())
+                .map(|s| {
+                    s.length
+                        .per_seed
+                        .iter()
+                        .map(|x| (random - x) / (random - best))
+                        .collect()
+                })
                 .unwrap_or_default();
             tasks.push(runs);
         }
@@ -431,7 +459,12 @@ pub fn aggregates(results: &RunResults, scores: &Scores, bootstrap: &Bootstrap) 
             let tasks = |method: &str| -> Vec<Vec<f64>> {
                 cells
                     .iter()
-                    .map(|&(n, m)| lengths(results, method, n, m).iter().map(|r| mean(r)).collect())
+                    .map(|&(n, m)| {
+                        lengths(results, method, n, m)
+                            .iter()
+                            .map(|r| mean(r))
+                            .collect()
+                    })
                     .collect()
             };
             improvement.push(Improvement {

@@ -112,8 +112,7 @@ pub fn welch_p(x: &[f64], y: &[f64]) -> Option<f64> {
     if se2 == 0.0 {
         return Some(degenerate_p(mx - my));
     }
-    let df = se2.powi(2)
-        / (sx.powi(2) / (x.len() - 1) as f64 + sy.powi(2) / (y.len() - 1) as f64);
+    let df = se2.powi(2) / (sx.powi(2) / (x.len() - 1) as f64 + sy.powi(2) / (y.len() - 1) as f64);
     Some(t_p((mx - my) / se2.sqrt(), df))
 }
 

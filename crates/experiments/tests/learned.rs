@@ -259,7 +259,10 @@ fn the_ablation_writes_table_one_and_figure_three_and_resumes() {
     assert!(report.contains("## Table I"));
     assert!(report.contains("| mappo-closest |"));
     // The ordering is decided by seed-level intervals, and says so.
-    assert!(report.contains("Ordering by mean episode length"), "{report}");
+    assert!(
+        report.contains("Ordering by mean episode length"),
+        "{report}"
+    );
     assert!(report.contains("interval over training seeds"), "{report}");
     let saved =
         AblationConfig::from_toml(&std::fs::read_to_string(dir.join("config.toml")).unwrap())
@@ -317,7 +320,10 @@ fn the_grid_trains_learned_methods_per_cell_and_resumes() {
     let trainings =
         pursuit_experiments::train_learned(&mut experiment, &Count(Default::default())).unwrap();
     assert_eq!(trainings.len(), 2);
-    assert!(dir.join("models/mappo/seed-1/2x1/model/model.toml").is_file());
+    assert!(
+        dir.join("models/mappo/seed-1/2x1/model/model.toml")
+            .is_file()
+    );
     let results = pursuit_experiments::run(&experiment, &pursuit_experiments::Silent).unwrap();
     assert_eq!(results.cells.len(), 4);
 
@@ -360,8 +366,14 @@ fn per_spider_count_trains_one_model_per_spider_count_for_every_fly_count() {
             (2, mix)
         ]
     );
-    assert!(dir.join("models/mappo/seed-1/2x1-3/model/model.toml").is_file());
-    assert!(dir.join("models/dqn/seed-1/1x1-3/model/model.toml").is_file());
+    assert!(
+        dir.join("models/mappo/seed-1/2x1-3/model/model.toml")
+            .is_file()
+    );
+    assert!(
+        dir.join("models/dqn/seed-1/1x1-3/model/model.toml")
+            .is_file()
+    );
     let results = pursuit_experiments::run(&experiment, &pursuit_experiments::Silent).unwrap();
     assert_eq!(results.cells.len(), 12);
     // With two of the paper's methods the run folder draws them alone too.
@@ -450,13 +462,22 @@ fn training_seeds_are_runs_of_their_own_with_seed_level_statistics() {
         .map(|t| (t.seed, t.scenario.flies()))
         .collect();
     assert_eq!(trained, [(4, 1), (4, 2), (9, 1), (9, 2)]);
-    assert!(dir.join("models/mappo/seed-9/1x2/model/model.toml").is_file());
+    assert!(
+        dir.join("models/mappo/seed-9/1x2/model/model.toml")
+            .is_file()
+    );
     let results = pursuit_experiments::run(&experiment, &pursuit_experiments::Silent).unwrap();
     // One row per (method, cell, training seed); planners have no training seed.
     let rows: Vec<_> = results
         .cells
         .iter()
-        .map(|c| (c.result.method.as_str(), c.result.flies, c.result.training_seed))
+        .map(|c| {
+            (
+                c.result.method.as_str(),
+                c.result.flies,
+                c.result.training_seed,
+            )
+        })
         .collect();
     assert_eq!(
         rows,
@@ -485,7 +506,10 @@ fn training_seeds_are_runs_of_their_own_with_seed_level_statistics() {
         .map(|c| c.result.mean_length)
         .collect();
     assert_eq!(summary.length.per_seed, per_seed);
-    assert_eq!(summary.length.mean.estimate, (per_seed[0] + per_seed[1]) / 2.0);
+    assert_eq!(
+        summary.length.mean.estimate,
+        (per_seed[0] + per_seed[1]) / 2.0
+    );
     // A bootstrap over two seeds' means lies between them.
     let (lo, hi) = (per_seed[0].min(per_seed[1]), per_seed[0].max(per_seed[1]));
     assert!(summary.length.mean.low >= lo && summary.length.mean.high <= hi);

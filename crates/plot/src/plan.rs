@@ -196,7 +196,12 @@ fn validate_panel(panel: &Panel) -> Result<(), PlotError> {
     for series in &panel.series {
         for (i, p) in series.points.iter().enumerate() {
             let item = || format!("series {:?}, point {i}", series.label);
-            let fields = [("x", p.x), ("y", p.y), ("below", p.below), ("above", p.above)];
+            let fields = [
+                ("x", p.x),
+                ("y", p.y),
+                ("below", p.below),
+                ("above", p.above),
+            ];
             for (field, value) in fields {
                 if !value.is_finite() {
                     return Err(not_finite(item(), field, value));
