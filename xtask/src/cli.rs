@@ -1,24 +1,11 @@
 //! Parsing helpers shared by the commands.
 
-use std::path::Path;
-
 use anyhow::{Context, Result, bail};
-use pursuit_env::{Preset, Rules};
+use pursuit_env::Rules;
 
-/// Rules from a preset name or a TOML file (see `pursuit_env::RulesFile`).
+/// Rules from a preset name or a TOML file (`pursuit_env::Rules::from_spec`).
 pub fn rules(spec: &str) -> Result<Rules> {
-    if let Ok(preset) = spec.parse::<Preset>() {
-        return Ok(preset.rules());
-    }
-    let path = Path::new(spec);
-    if !path.exists() {
-        bail!(
-            "--rules {spec:?} is neither a preset (paper, contact, ma-gym) nor an existing TOML file"
-        );
-    }
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading rules file {spec}"))?;
-    Rules::from_toml(&text).with_context(|| format!("in rules file {spec}"))
+    Ok(Rules::from_spec(spec)?)
 }
 
 /// A value of a kebab-case enum from configuration files, such as `agent-by-agent`.
@@ -69,6 +56,7 @@ pub fn counts(spec: &str) -> Result<Vec<usize>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use pursuit_env::Preset;
 
     #[test]
     fn count_lists() {

@@ -4,13 +4,11 @@ use std::io::Write;
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pursuit_env::Scenario;
-use pursuit_experiments::{
-    CellResult, LearnedMethod, Learner, Method, MethodParams, Summary, builtin, evaluate,
-};
+use pursuit_experiments::{CellResult, EvalPlan, MethodParams, evaluate_cells, method_by_name};
 use pursuit_learn::mappo::Sampling;
 use pursuit_reward::{RewardConfig, Scheme};
 use pursuit_rollout::{BasePolicy, Horizon, RolloutConfig, Search};
@@ -96,31 +94,6 @@ impl RolloutArgs {
     }
 }
 
-/// A method by name: a learned one from `--model`, else a built-in.
-fn method(name: &str, params: &MethodParams, args: &EvalArgs) -> Result<Box<dyn Method>> {
-    if let Some(learner) = Learner::from_name(name) {
-        if args.model.is_empty() {
-            bail!(
-                "--method {name} needs --model PATH: a training folder written by `cargo xtask \
-                 train`, a run folder of `cargo xtask experiments`, or any folder above model \
-                 folders"
-            );
-        }
-        let sampling = if args.stochastic {
-            Sampling::Stochastic
-        } else {
-            Sampling::Greedy
-        };
-        return Ok(Box::new(LearnedMethod::load(
-            name,
-            learner,
-            &args.model,
-            sampling,
-        )?));
-    }
-    Ok(builtin(name, params)?)
-}
-
 /// Runs the command.
 pub fn run(args: &EvalArgs) -> Result<()> {
     let rules = cli::rules(&args.rules)?;
@@ -130,11 +103,17 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         rollout: args.rollout.apply(RolloutConfig::default()),
         ..MethodParams::default()
     };
+    let sampling = if args.stochastic {
+        Sampling::Stochastic
+    } else {
+        Sampling::Greedy
+    };
     let methods = args
         .method
         .split(',')
-        .map(|name| method(name.trim(), &params, args))
-        .collect::<Result<Vec<_>>>()?;
+        .map(|name| method_by_name(name.trim(), &params, &args.model, sampling))
+        .collect::<Result<Vec<_>, _>>()
+        .context("--method (learned methods take their models from --model PATH)")?;
     let mut scenarios = Vec::new();
     for &n in &spiders {
         for &m in &flies {
@@ -149,7 +128,12 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             .build_global()
             .context("--threads")?;
     }
-    let reward = RewardConfig::with_scheme(args.reward);
+    let plan = EvalPlan {
+        rules: args.rules.clone(),
+        reward: RewardConfig::with_scheme(args.reward),
+        episodes: args.episodes,
+        seed: args.seed,
+    };
     let total = args.episodes * (scenarios.len() * methods.len()) as u64;
     let bar = ProgressBar::new(total).with_style(
         ProgressStyle::with_template(
@@ -158,35 +142,14 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         .expect("static template")
         .progress_chars("=> "),
     );
-    let mut results = Vec::new();
-    for method in &methods {
-        for scenario in &scenarios {
-            bar.set_prefix(format!(
-                "{} {}×{}",
-                method.name(),
-                scenario.spiders(),
-                scenario.flies()
-            ));
-            let make = || method.policy(scenario);
-            make().with_context(|| format!("building {}", method.name()))?;
-            let episodes = evaluate(
-                scenario,
-                || make().expect("built once above"),
-                &reward,
-                args.episodes,
-                args.seed,
-                &|| bar.inc(1),
-            );
-            let summary = Summary::of(&episodes, scenario.flies());
-            results.push(CellResult::new(
-                &method.name(),
-                &args.rules,
-                scenario,
-                args.seed,
-                &summary,
-            ));
-        }
-    }
+    let on_cell = |method: &str, scenario: &Scenario| {
+        bar.set_prefix(format!(
+            "{method} {}×{}",
+            scenario.spiders(),
+            scenario.flies()
+        ));
+    };
+    let results = evaluate_cells(&methods, &scenarios, &plan, &on_cell, &|| bar.inc(1))?;
     bar.finish_and_clear();
     let mut out = std::io::stdout().lock();
     if args.json {

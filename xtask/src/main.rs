@@ -8,6 +8,7 @@ mod cli;
 mod eval;
 mod exact;
 mod experiments;
+mod python;
 mod test;
 mod train;
 

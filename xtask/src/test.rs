@@ -23,12 +23,16 @@ pub struct TestArgs {
 enum Suite {
     /// `cargo test --workspace`: every crate's unit, integration and doc tests.
     Rust,
+    /// The Python binding's pytest tests (PettingZoo's checks among them), in
+    /// a virtual environment under `target/` that the suite makes and fills.
+    Python,
 }
 
 impl Suite {
     fn run(self) -> anyhow::Result<()> {
         match self {
             Suite::Rust => command("cargo", &["test", "--workspace"]),
+            Suite::Python => crate::python::suite(),
         }
     }
 }

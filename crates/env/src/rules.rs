@@ -203,6 +203,28 @@ impl Rules {
         Ok(rules)
     }
 
+    /// Rules from a preset name (`paper`, `contact`, `ma-gym`) or the path of
+    /// a rules file (see [`RulesFile`]): what every `--rules` option and the
+    /// Python binding's `rules=` accept. The errors name the file.
+    pub fn from_spec(spec: &str) -> Result<Rules, EnvError> {
+        if let Ok(preset) = spec.parse::<Preset>() {
+            return Ok(preset.rules());
+        }
+        let path = std::path::Path::new(spec);
+        if !path.exists() {
+            return Err(EnvError::Invalid(format!(
+                "rules {spec:?} is neither a preset (paper, contact, ma-gym) nor an existing \
+                 TOML file"
+            )));
+        }
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| EnvError::Invalid(format!("reading rules file {spec}: {e}")))?;
+        Rules::from_toml(&text).map_err(|e| match e {
+            EnvError::Toml(message) => EnvError::Toml(format!("{spec}: {message}")),
+            other => EnvError::Invalid(format!("in rules file {spec}: {other}")),
+        })
+    }
+
     /// The rules as a complete TOML document (every field, no preset).
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("rules always serialise")
@@ -372,6 +394,27 @@ mod tests {
         // ma-gym starts pieces on 9 × 9 cells only.
         assert!(Scenario::new(Preset::MaGym.rules(), 41, 41).is_err());
         assert!(Scenario::new(Preset::MaGym.rules(), 41, 40).is_ok());
+    }
+
+    #[test]
+    fn rules_by_name_or_file() {
+        assert_eq!(Rules::from_spec("ma-gym").unwrap(), Preset::MaGym.rules());
+        let err = Rules::from_spec("no-such-preset").unwrap_err().to_string();
+        assert!(err.contains("neither a preset"), "{err}");
+        let dir = std::env::temp_dir().join(format!("pursuit-rules-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("rules.toml");
+        std::fs::write(&file, "preset = \"contact\"\nwidth = 6").unwrap();
+        let spec = file.to_str().unwrap();
+        let rules = Rules::from_spec(spec).unwrap();
+        assert_eq!((rules.width, rules.capture_on_fly_landing), (6, true));
+        std::fs::write(&file, "colour = 3").unwrap();
+        let err = Rules::from_spec(spec).unwrap_err().to_string();
+        assert!(
+            err.contains("colour") && err.contains("rules.toml"),
+            "{err}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -18,6 +18,7 @@ use rand::SeedableRng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::method::{Method, MethodError};
 use crate::stats::Estimate;
 
 /// The outcome of one episode.
@@ -119,6 +120,60 @@ where
             result
         })
         .collect()
+}
+
+/// What [`evaluate_cells`] runs on every cell.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EvalPlan {
+    /// The rules' label in the records: a preset name or the rules file given.
+    pub rules: String,
+    /// The reward that scores episodes.
+    pub reward: RewardConfig,
+    /// Episodes per cell.
+    pub episodes: u64,
+    /// Evaluation seed: equal seeds give every method the same initial states.
+    pub seed: u64,
+}
+
+/// Evaluates every method on every scenario as `plan` says: the records of
+/// `cargo xtask eval --json`, method by method, each method's cells in the
+/// order of `scenarios`. `on_cell` is called as each cell starts,
+/// `on_episode` as each episode ends (progress reporting). Fails before any
+/// episode of a cell the method cannot serve.
+pub fn evaluate_cells(
+    methods: &[Box<dyn Method>],
+    scenarios: &[Scenario],
+    plan: &EvalPlan,
+    on_cell: &dyn Fn(&str, &Scenario),
+    on_episode: &(dyn Fn() + Sync),
+) -> Result<Vec<CellResult>, MethodError> {
+    let mut results = Vec::with_capacity(methods.len() * scenarios.len());
+    for method in methods {
+        let name = method.name();
+        for scenario in scenarios {
+            on_cell(&name, scenario);
+            let make = || method.policy(scenario);
+            make()?;
+            let make = || make().expect("built once above");
+            let outcomes = evaluate(
+                scenario,
+                make,
+                &plan.reward,
+                plan.episodes,
+                plan.seed,
+                on_episode,
+            );
+            let summary = Summary::of(&outcomes, scenario.flies());
+            results.push(CellResult::new(
+                &name,
+                &plan.rules,
+                scenario,
+                plan.seed,
+                &summary,
+            ));
+        }
+    }
+    Ok(results)
 }
 
 /// The metrics of SPEC section 7 over a set of episodes.

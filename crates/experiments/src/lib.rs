@@ -28,13 +28,14 @@ pub use ablation::{
 };
 pub use config::{ConfigError, Experiment, ExperimentConfig, OptimumConfig};
 pub use eval::{
-    CellResult, EpisodeResult, Summary, episode_rngs, episode_seed, evaluate, run_episode,
+    CellResult, EpisodeResult, EvalPlan, Summary, episode_rngs, episode_seed, evaluate,
+    evaluate_cells, run_episode,
 };
 pub use learned::{LearnedMethod, LearnedModel, Learner, model_folders};
 pub use learners::{
     CellTraining, LEARNED, Layout, LearnersError, TrainingConfig, cell_dir, train_learned,
 };
-pub use method::{BUILTIN, Method, MethodError, MethodParams, builtin};
+pub use method::{BUILTIN, Method, MethodError, MethodParams, builtin, method_by_name};
 pub use output::{OutputError, RunFiles, write_run};
 pub use report::{
     Gap, PairedDiff, ResultsFile, TrainingRecord, csv, gaps, markdown, paired_lengths,

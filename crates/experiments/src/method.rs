@@ -1,15 +1,19 @@
 //! Methods by name: anything that can produce a policy for a scenario.
 
 use pursuit_env::{Policy, Scenario};
+use std::path::PathBuf;
 use std::sync::Mutex;
 
 use pursuit_exact::{ExactConfig, OptimalPolicy, solve};
 use pursuit_heuristics::Heuristic;
 use pursuit_learn::MappoConfig;
 use pursuit_learn::dqn::DqnConfig;
+use pursuit_learn::mappo::Sampling;
 use pursuit_rollout::{Rollout, RolloutConfig, Search, ValidRolloutConfig};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
+
+use crate::learned::{LearnedMethod, Learner};
 
 /// A method under evaluation: heuristics, planners, learned policies.
 ///
@@ -119,6 +123,30 @@ pub fn builtin(name: &str, params: &MethodParams) -> Result<Box<dyn Method>, Met
         name: name.to_owned(),
         config,
     }))
+}
+
+/// A method by name as `cargo xtask eval --method` and the Python binding
+/// take it: a learned one (`mappo`, `dqn`) served by the model folders under
+/// `models` (see [`LearnedMethod::load`]), else a [`builtin`].
+pub fn method_by_name(
+    name: &str,
+    params: &MethodParams,
+    models: &[PathBuf],
+    sampling: Sampling,
+) -> Result<Box<dyn Method>, MethodError> {
+    if let Some(learner) = Learner::from_name(name) {
+        if models.is_empty() {
+            return Err(MethodError::Other(format!(
+                "method {name} needs model folders: a training folder written by `cargo xtask \
+                 train`, a run folder of `cargo xtask experiments`, or any folder above model \
+                 folders"
+            )));
+        }
+        return Ok(Box::new(LearnedMethod::load(
+            name, learner, models, sampling,
+        )?));
+    }
+    builtin(name, params)
 }
 
 /// The Rollout planner as a method.

@@ -112,14 +112,14 @@ impl<C: LearnerParams> ModelSpec<C> {
     /// scenario, with its fly mix, observation layout and reward.
     pub(crate) fn vec_env(&self, seed: u64) -> Result<VecEnv, LearnError> {
         let shared = self.config.shared();
-        VecEnv::with_fly_counts(
+        Ok(VecEnv::with_fly_counts(
             self.scenario()?,
             shared.fly_mix,
             shared.obs.to_obs_config(),
             *shared.reward,
             shared.envs,
             seed,
-        )
+        )?)
     }
 
     /// Whether the model can serve `scenario`: the same spider count, grid

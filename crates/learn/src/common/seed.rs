@@ -37,13 +37,23 @@ pub fn rng(seed: u64, stream: Stream, index: u64) -> SimRng {
 
 /// The seed of episode `episode` of parallel environment `env`: both indices
 /// go through the mix, so environments never replay each other's episodes.
-pub fn episode_seed(seed: u64, env: usize, episode: u64) -> u64 {
-    derive(seed, Stream::Episode, mix(env as u64) ^ episode)
-}
+/// It lives beside the vectorised environment in `pursuit-vecenv`; it is
+/// [`derive`] on [`Stream::Episode`] (a test checks it).
+pub use pursuit_vecenv::episode_seed;
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn episode_seeds_are_the_episode_stream() {
+        for (seed, env, episode) in [(0, 0, 0), (7, 3, 11), (u64::MAX, 1023, 5)] {
+            assert_eq!(
+                episode_seed(seed, env, episode),
+                derive(seed, Stream::Episode, mix(env as u64) ^ episode)
+            );
+        }
+    }
 
     #[test]
     fn streams_and_indices_differ() {

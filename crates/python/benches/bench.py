@@ -1,0 +1,132 @@
+"""Random-action environment steps per second from Python, side by side:
+``pursuit.parallel_env`` (one world), ``pursuit.VecEnv`` with 1, 64 and 1,024
+worlds (one thread, and all cores for the largest), and PettingZoo's SISL
+``pursuit`` at its defaults and at this benchmark's size when it is
+installed (``pip install "pettingzoo[sisl]"`` in a bench environment, not in
+CI).
+
+One environment step is one joint action of every agent. Actions are drawn
+up front, outside the timed loops, so each loop times the environment and
+its Python API only. Every figure is the best of ``--repeats`` timed runs of
+``--seconds`` each (the least disturbed by other processes).
+
+    python crates/python/benches/bench.py [--seconds 2] [--repeats 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+import pursuit
+
+SPIDERS, FLIES = 4, 10
+
+
+def timed(step_batch, seconds: float, repeats: int) -> float:
+    """Best rate over repeats of ``step_batch() -> env steps done``."""
+    best = 0.0
+    for _ in range(repeats):
+        steps, start = 0, time.perf_counter()
+        while True:
+            steps += step_batch()
+            elapsed = time.perf_counter() - start
+            if elapsed >= seconds:
+                break
+        best = max(best, steps / elapsed)
+    return best
+
+
+def parallel_rate(make_env, seconds: float, repeats: int, batch: int = 200) -> float:
+    env = make_env()
+    env.reset(seed=0)
+    agents = list(env.possible_agents)
+    n_actions = env.action_space(agents[0]).n
+    rng = np.random.default_rng(0)
+    table = rng.integers(0, n_actions, size=(4096, len(agents))).tolist()
+    state = {"k": 0, "episode": 0}
+
+    def run() -> int:
+        k = state["k"]
+        for _ in range(batch):
+            if not env.agents:
+                state["episode"] += 1
+                env.reset(seed=state["episode"])
+            row = table[k % 4096]
+            env.step({a: row[i] for i, a in enumerate(env.agents)})
+            k += 1
+        state["k"] = k
+        return batch
+
+    return timed(run, seconds, repeats)
+
+
+def vec_rate(num_envs: int, threads: int, seconds: float, repeats: int) -> float:
+    venv = pursuit.VecEnv(num_envs, SPIDERS, FLIES, seed=0, threads=threads)
+    rng = np.random.default_rng(0)
+    table = rng.integers(0, 4, size=(64, num_envs, SPIDERS), dtype=np.int64)
+    batch = max(1, 20_000 // num_envs)
+    state = {"k": 0}
+
+    def run() -> int:
+        k = state["k"]
+        for _ in range(batch):
+            venv.step(table[k % 64])
+            k += 1
+        state["k"] = k
+        return batch * num_envs
+
+    return timed(run, seconds, repeats)
+
+
+def sisl_envs():
+    try:
+        from pettingzoo.sisl import pursuit_v4 as sisl
+
+        name = "pursuit_v4"
+    except Exception:  # Newer PettingZoo renamed it (pursuit_v6) or sisl is absent.
+        try:
+            from pettingzoo.sisl import pursuit_v6 as sisl
+
+            name = "pursuit_v6"
+        except Exception:
+            return None, None
+    return name, sisl
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--seconds", type=float, default=2.0)
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    s, r = args.seconds, args.repeats
+    rows = []
+    kwargs = dict(spiders=SPIDERS, flies=FLIES)
+    rows.append(("pursuit.parallel_env 4x10 (one world)", parallel_rate(lambda: pursuit.parallel_env(**kwargs), s, r)))
+    for n in (1, 64, 1024):
+        rows.append((f"pursuit.VecEnv {n} worlds, 1 thread", vec_rate(n, 1, s, r)))
+    cores = os.cpu_count() or 1
+    if cores > 1:
+        rows.append((f"pursuit.VecEnv 1024 worlds, {cores} threads", vec_rate(1024, cores, s, r)))
+    name, sisl = sisl_envs()
+    if sisl is not None:
+        rows.append((f"SISL {name} defaults (8 pursuers, 30 evaders, 16x16)", parallel_rate(sisl.parallel_env, s, r, batch=20)))
+        comparable = dict(n_pursuers=4, n_evaders=10, x_size=10, y_size=10, n_catch=1)
+        rows.append((f"SISL {name} 4 pursuers, 10 evaders, 10x10, n_catch=1", parallel_rate(lambda: sisl.parallel_env(**comparable), s, r, batch=20)))
+    else:
+        print("(PettingZoo's SISL environments are not installed: pip install 'pettingzoo[sisl]')")
+    width = max(len(label) for label, _ in rows)
+    print(f"{'environment':<{width}}  {'env steps/s':>14}")
+    for label, rate in rows:
+        print(f"{label:<{width}}  {rate:>14,.0f}")
+    if sisl is not None:
+        ours = rows[0][1]
+        for label, rate in rows[-2:]:
+            print(f"parallel_env / {label}: {ours / rate:,.1f}x")
+
+
+if __name__ == "__main__":
+    main()

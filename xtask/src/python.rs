@@ -1,0 +1,161 @@
+//! The `python` suite of `cargo xtask test`: builds the binding with maturin,
+//! installs it into a virtual environment under `target/` and runs its
+//! pytest tests (PettingZoo's API, seed, max-cycles and render checks among
+//! them).
+//!
+//! The suite needs nothing but `python3`: the virtual environment is made
+//! on first use (with Debian's `python3-venv` installed through `apt-get`
+//! when the interpreter lacks it), filled from PyPI once, and refilled only
+//! when the requirement list below changes. The wheel is rebuilt every run
+//! (cargo makes that a no-op when nothing changed) and reinstalled without
+//! its dependencies.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use anyhow::{Context, Result, bail};
+
+use crate::test::workspace_root;
+
+/// What the tests need from PyPI; a change here refills the environment.
+const REQUIREMENTS: &[&str] = &[
+    "pettingzoo>=1.25",
+    "gymnasium>=0.29",
+    "numpy>=1.23",
+    "pytest>=7",
+    "maturin>=1.9,<2",
+];
+
+/// Runs the suite.
+pub fn suite() -> Result<()> {
+    let root = workspace_root();
+    let venv = root.join("target").join("python-venv");
+    let python = venv.join("bin").join("python");
+    if !python.exists() {
+        create_venv(&venv)?;
+    }
+    let stamp = venv.join("pursuit-requirements.txt");
+    let wanted = REQUIREMENTS.join("\n");
+    if std::fs::read_to_string(&stamp).ok().as_deref() != Some(wanted.as_str()) {
+        let mut args = vec!["-m", "pip", "install", "--quiet", "--upgrade"];
+        args.extend(REQUIREMENTS);
+        run(&python, &args, &root)?;
+        std::fs::write(&stamp, &wanted).context("writing the requirements stamp")?;
+    }
+    let wheels = root.join("target").join("python-wheels");
+    if wheels.exists() {
+        std::fs::remove_dir_all(&wheels).context("clearing target/python-wheels")?;
+    }
+    let maturin = venv.join("bin").join("maturin");
+    run(
+        &maturin,
+        &[
+            "build",
+            "--release",
+            "--quiet",
+            "--manifest-path",
+            "crates/python/Cargo.toml",
+            "--interpreter",
+            path_str(&python)?,
+            "--out",
+            path_str(&wheels)?,
+        ],
+        &root,
+    )?;
+    let wheel = only_wheel(&wheels)?;
+    run(
+        &python,
+        &[
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--no-deps",
+            "--force-reinstall",
+            path_str(&wheel)?,
+        ],
+        &root,
+    )?;
+    // pytest exits with 5 when it collected no test: that fails here too.
+    run(
+        &python,
+        &[
+            "-m",
+            "pytest",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            "crates/python/tests",
+        ],
+        &root,
+    )
+}
+
+/// `python3 -m venv`, installing Debian's venv support first when missing.
+fn create_venv(venv: &Path) -> Result<()> {
+    let make = || {
+        Command::new("python3")
+            .args(["-m", "venv"])
+            .arg(venv)
+            .status()
+            .map(|s| s.success())
+            .unwrap_or(false)
+    };
+    if make() {
+        return Ok(());
+    }
+    eprintln!("python3 -m venv failed: installing python3-venv and python3-pip with apt-get");
+    let _ = std::fs::remove_dir_all(venv);
+    let apt = |args: &[&str]| -> Result<()> {
+        let status = Command::new("apt-get")
+            .args(args)
+            .status()
+            .context("could not start apt-get (python3 -m venv needs python3-venv)")?;
+        if !status.success() {
+            bail!("`apt-get {}` failed ({status})", args.join(" "));
+        }
+        Ok(())
+    };
+    apt(&["update", "-qq"])?;
+    apt(&["install", "-y", "-qq", "python3-venv", "python3-pip"])?;
+    if !make() {
+        bail!(
+            "python3 -m venv {} failed even with python3-venv installed",
+            venv.display()
+        );
+    }
+    Ok(())
+}
+
+fn only_wheel(dir: &Path) -> Result<PathBuf> {
+    let wheels: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("reading {}", dir.display()))?
+        .filter_map(|entry| entry.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "whl"))
+        .collect();
+    match wheels.as_slice() {
+        [one] => Ok(one.clone()),
+        _ => bail!("expected one wheel in {}, found {wheels:?}", dir.display()),
+    }
+}
+
+fn path_str(path: &Path) -> Result<&str> {
+    path.to_str()
+        .with_context(|| format!("{} is not valid UTF-8", path.display()))
+}
+
+fn run(program: &Path, args: &[&str], dir: &Path) -> Result<()> {
+    let status = Command::new(program)
+        .args(args)
+        .current_dir(dir)
+        .status()
+        .with_context(|| format!("could not start {}", program.display()))?;
+    if !status.success() {
+        bail!(
+            "`{} {}` failed ({status})",
+            program.display(),
+            args.join(" ")
+        );
+    }
+    Ok(())
+}
