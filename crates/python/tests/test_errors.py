@@ -86,7 +86,7 @@ def test_stepping_after_the_end():
 
 def test_vec_env_bad_actions():
     venv = pursuit.VecEnv(3, spiders=2, flies=2)
-    with pytest.raises(ValueError, match=r"shape \[3, 2\]"):
+    with pytest.raises(ValueError, match=r"expected \[3, 2\]"):
         venv.step(np.zeros((3, 3), dtype=np.int64))
     with pytest.raises(ValueError, match="spider_1 of environment 2 is out of range"):
         venv.step(np.array([[0, 0], [0, 0], [0, 9]]))
