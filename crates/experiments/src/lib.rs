@@ -33,7 +33,8 @@ pub use ablation::{
 pub use bootstrap::{Bootstrap, Interval, iqm, probability_lower, share_above};
 pub use config::{ConfigError, Experiment, ExperimentConfig, MethodRun, OptimumConfig};
 pub use eval::{
-    CellResult, EpisodeResult, Summary, episode_rngs, episode_seed, evaluate, run_episode,
+    CellResult, EpisodeResult, EvalPlan, Summary, episode_rngs, episode_seed, evaluate,
+    evaluate_cells, run_episode,
 };
 pub use learned::{LearnedMethod, LearnedModel, Learner, model_folders};
 pub use learners::{
@@ -42,7 +43,7 @@ pub use learners::{
 };
 pub use markdown::markdown;
 pub use marl_eval::{ENV as MARL_EVAL_ENV, export as marl_eval_export};
-pub use method::{BUILTIN, Method, MethodError, MethodParams, builtin};
+pub use method::{BUILTIN, Method, MethodError, MethodParams, builtin, method_by_name};
 pub use output::{MARL_EVAL_FILE, OutputError, RunFiles, write_run};
 pub use report::{
     Analysis, Gap, ResultsFile, TrainingRecord, analyse, csv, gaps, training_records,
