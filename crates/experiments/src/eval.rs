@@ -49,12 +49,43 @@ pub fn episode_rngs(seed: u64) -> (SimRng, SimRng) {
     (world, policy)
 }
 
+/// What an observer of an episode sees after each step: enough to record it
+/// (`pursuit-replay`) without a second episode loop.
+#[derive(Clone, Copy)]
+pub struct StepView<'a> {
+    /// The actions the policy chose.
+    pub actions: &'a [Action],
+    /// What the step did: every spider's event, the flies' cells before it,
+    /// the captures.
+    pub report: &'a StepReport,
+    /// The state after the step.
+    pub state: &'a State,
+    /// The allocation computed at the start of the step (all `None` under
+    /// the baseline scheme, which computes none).
+    pub allocation: &'a [Option<usize>],
+    /// The reward's episode memory before this step's reward advanced it, so
+    /// that `RewardTracker::components` gives this step's components.
+    pub tracker: &'a RewardTracker,
+}
+
 /// Runs one episode of `policy` from the reset drawn from `seed`.
 pub fn run_episode(
     scenario: &Scenario,
     policy: &mut dyn Policy,
     reward: &RewardConfig,
     seed: u64,
+) -> EpisodeResult {
+    run_episode_observed(scenario, policy, reward, seed, &mut |_| {})
+}
+
+/// [`run_episode`], calling `observe` after every step (before its reward
+/// is added): the one episode loop that evaluation and recording share.
+pub fn run_episode_observed(
+    scenario: &Scenario,
+    policy: &mut dyn Policy,
+    reward: &RewardConfig,
+    seed: u64,
+    observe: &mut dyn FnMut(&StepView<'_>),
 ) -> EpisodeResult {
     let (mut world, mut policy_rng) = episode_rngs(seed);
     let mut state = State::random(scenario, &mut world);
@@ -79,6 +110,13 @@ pub fn run_episode(
         }
         let status = step(scenario, &mut state, &actions, &mut world, &mut report)
             .expect("a policy chose an action the rules do not allow");
+        observe(&StepView {
+            actions: &actions,
+            report: &report,
+            state: &state,
+            allocation: &allocation,
+            tracker: &tracker,
+        });
         tracker.reward(reward, scenario, &report, &state, &allocation, &mut rewards);
         team_reward += rewards.iter().map(|&r| f64::from(r)).sum::<f64>();
         if status.is_over() {

@@ -28,7 +28,8 @@ pub use ablation::{
 };
 pub use config::{ConfigError, Experiment, ExperimentConfig, OptimumConfig};
 pub use eval::{
-    CellResult, EpisodeResult, Summary, episode_rngs, episode_seed, evaluate, run_episode,
+    CellResult, EpisodeResult, StepView, Summary, episode_rngs, episode_seed, evaluate,
+    run_episode, run_episode_observed,
 };
 pub use learned::{LearnedMethod, LearnedModel, Learner, model_folders};
 pub use learners::{
