@@ -1,9 +1,39 @@
 //! Parsing helpers shared by the commands.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use pursuit_env::{Preset, Rules};
+use pursuit_experiments::{LearnedMethod, Learner, Method, MethodParams, builtin};
+use pursuit_learn::mappo::Sampling;
+
+/// A method by name: a learned one (mappo, dqn) served from the model
+/// folders `models`, else a built-in with `params`.
+pub fn method(
+    name: &str,
+    params: &MethodParams,
+    models: &[PathBuf],
+    stochastic: bool,
+) -> Result<Box<dyn Method>> {
+    if let Some(learner) = Learner::from_name(name) {
+        if models.is_empty() {
+            bail!(
+                "--method {name} needs --model PATH: a training folder written by `cargo xtask \
+                 train`, a run folder of `cargo xtask experiments`, or any folder above model \
+                 folders"
+            );
+        }
+        let sampling = if stochastic {
+            Sampling::Stochastic
+        } else {
+            Sampling::Greedy
+        };
+        return Ok(Box::new(LearnedMethod::load(
+            name, learner, models, sampling,
+        )?));
+    }
+    Ok(builtin(name, params)?)
+}
 
 /// Rules from a preset name or a TOML file (see `pursuit_env::RulesFile`).
 pub fn rules(spec: &str) -> Result<Rules> {

@@ -4,14 +4,11 @@ use std::io::Write;
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pursuit_env::Scenario;
-use pursuit_experiments::{
-    CellResult, LearnedMethod, Learner, Method, MethodParams, Summary, builtin, evaluate,
-};
-use pursuit_learn::mappo::Sampling;
+use pursuit_experiments::{CellResult, MethodParams, Summary, evaluate};
 use pursuit_reward::{RewardConfig, Scheme};
 use pursuit_rollout::{BasePolicy, Horizon, RolloutConfig, Search};
 
@@ -96,31 +93,6 @@ impl RolloutArgs {
     }
 }
 
-/// A method by name: a learned one from `--model`, else a built-in.
-fn method(name: &str, params: &MethodParams, args: &EvalArgs) -> Result<Box<dyn Method>> {
-    if let Some(learner) = Learner::from_name(name) {
-        if args.model.is_empty() {
-            bail!(
-                "--method {name} needs --model PATH: a training folder written by `cargo xtask \
-                 train`, a run folder of `cargo xtask experiments`, or any folder above model \
-                 folders"
-            );
-        }
-        let sampling = if args.stochastic {
-            Sampling::Stochastic
-        } else {
-            Sampling::Greedy
-        };
-        return Ok(Box::new(LearnedMethod::load(
-            name,
-            learner,
-            &args.model,
-            sampling,
-        )?));
-    }
-    Ok(builtin(name, params)?)
-}
-
 /// Runs the command.
 pub fn run(args: &EvalArgs) -> Result<()> {
     let rules = cli::rules(&args.rules)?;
@@ -133,7 +105,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let methods = args
         .method
         .split(',')
-        .map(|name| method(name.trim(), &params, args))
+        .map(|name| cli::method(name.trim(), &params, &args.model, args.stochastic))
         .collect::<Result<Vec<_>>>()?;
     let mut scenarios = Vec::new();
     for &n in &spiders {

@@ -187,7 +187,11 @@ pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
     let results = run(&experiment, &progress)?;
     let wall = started.elapsed().as_secs_f64();
     progress.bar.finish_and_clear();
-    let files = write_run(&config.out, &experiment, &results, wall)?;
+    let mut files = write_run(&config.out, &experiment, &results, wall)?;
+    // A few cells' first episodes as HTML replays, linked from report.md.
+    let replays = pursuit_replay::write_run_replays(&config.out, &experiment, &Default::default())?;
+    pursuit_replay::link_replays(&config.out, &replays)?;
+    files.written.extend(replays.into_iter().map(|r| r.path));
     println!(
         "{} methods × {} cells × {} episodes in {wall:.1} s; wrote {}:",
         experiment.methods.len(),

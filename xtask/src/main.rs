@@ -4,10 +4,12 @@
 
 mod ablation;
 mod bench_train;
+mod browser;
 mod cli;
 mod eval;
 mod exact;
 mod experiments;
+mod replay;
 mod test;
 mod train;
 
@@ -38,6 +40,9 @@ enum Command {
     /// Solve a small scenario exactly (value iteration) and evaluate
     /// heuristics exactly.
     Exact(exact::ExactArgs),
+    /// Write one evaluation episode, one or more methods side by side, as a
+    /// self-contained HTML player (and optionally JSON and an animated SVG).
+    Replay(replay::ReplayArgs),
     /// Run every test suite of the project (what CI runs).
     Test(test::TestArgs),
 }
@@ -50,6 +55,7 @@ fn main() -> anyhow::Result<()> {
         Command::Train(args) => train::run(&args),
         Command::Ablation(args) => ablation::run(&args),
         Command::BenchTrain(args) => bench_train::run(&args),
+        Command::Replay(args) => replay::run(&args),
         Command::Test(args) => test::run(&args),
     }
 }

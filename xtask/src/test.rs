@@ -23,12 +23,16 @@ pub struct TestArgs {
 enum Suite {
     /// `cargo test --workspace`: every crate's unit, integration and doc tests.
     Rust,
+    /// A generated replay page in headless Chromium (installed with apt when
+    /// missing), driven by playwright-core: see `xtask/src/browser.rs`.
+    Browser,
 }
 
 impl Suite {
     fn run(self) -> anyhow::Result<()> {
         match self {
             Suite::Rust => command("cargo", &["test", "--workspace"]),
+            Suite::Browser => crate::browser::suite(),
         }
     }
 }
