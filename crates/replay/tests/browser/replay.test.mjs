@@ -36,7 +36,10 @@ function expected(track, k) {
       if (by !== null) { active[j] = false; caught += 1; }
     });
   }
-  return { step: f, spiders: frame.spiders, flies: frame.flies, active, caught };
+  const played = f === 0 ? null : track.steps[f - 1];
+  const blocked = played ? played.events.filter(e => e.startsWith('blocked')).length : 0;
+  const flashes = played ? played.captured_by.filter(by => by !== null).length : 0;
+  return { step: f, spiders: frame.spiders, flies: frame.flies, active, caught, blocked, flashes };
 }
 
 // What the page draws: read back from the SVG's data attributes.
@@ -50,6 +53,8 @@ function drawn() {
       step: Number(board.querySelector('.stepcount').dataset.step),
       stepText: board.querySelector('.stepcount').textContent,
       caught: Number(board.querySelector('.captures').dataset.captures),
+      blocked: board.querySelectorAll('g.marks line.blocked-by-edge, g.marks line.blocked-by-spider').length,
+      flashes: board.querySelectorAll('g.marks circle.flash').length,
       spiders: cells('g.spider'),
       flies: cells('g.fly'),
       active: [...board.querySelectorAll('g.fly')]
@@ -73,6 +78,8 @@ async function check(k) {
     assert.deepEqual(got.flies, want.flies, `${where}: flies`);
     assert.deepEqual(got.active, want.active, `${where}: free flies`);
     assert.equal(got.caught, want.caught, `${where}: captures`);
+    assert.equal(got.blocked, want.blocked, `${where}: blocked moves marked`);
+    assert.equal(got.flashes, want.flashes, `${where}: capture flashes`);
   });
   assert.equal(Number(await page.getAttribute('#clock', 'data-step')), k, 'global clock');
   assert.equal(Number(await page.inputValue('#scrub')), k, 'scrub slider');
