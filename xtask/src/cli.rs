@@ -1,7 +1,28 @@
 //! Parsing helpers shared by the commands.
 
+use std::path::PathBuf;
+
 use anyhow::{Context, Result, bail};
 use pursuit_env::Rules;
+use pursuit_experiments::{Method, MethodParams, method_by_name};
+use pursuit_learn::mappo::Sampling;
+
+/// A method by name (`--method`): a learned one (mappo, dqn) served from the
+/// model folders `models` (`--model`), else a built-in with `params`.
+pub fn method(
+    name: &str,
+    params: &MethodParams,
+    models: &[PathBuf],
+    stochastic: bool,
+) -> Result<Box<dyn Method>> {
+    let sampling = if stochastic {
+        Sampling::Stochastic
+    } else {
+        Sampling::Greedy
+    };
+    method_by_name(name, params, models, sampling)
+        .context("--method (learned methods take their models from --model PATH)")
+}
 
 /// Rules from a preset name or a TOML file (`pursuit_env::Rules::from_spec`).
 pub fn rules(spec: &str) -> Result<Rules> {

@@ -26,6 +26,9 @@ enum Suite {
     /// The Python binding's pytest tests (PettingZoo's checks among them), in
     /// a virtual environment under `target/` that the suite makes and fills.
     Python,
+    /// A generated replay page in headless Chromium (installed with apt when
+    /// missing), driven by playwright-core: see `xtask/src/browser.rs`.
+    Browser,
 }
 
 impl Suite {
@@ -33,6 +36,7 @@ impl Suite {
         match self {
             Suite::Rust => command("cargo", &["test", "--workspace"]),
             Suite::Python => crate::python::suite(),
+            Suite::Browser => crate::browser::suite(),
         }
     }
 }

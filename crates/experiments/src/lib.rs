@@ -33,8 +33,8 @@ pub use ablation::{
 pub use bootstrap::{Bootstrap, Interval, iqm, probability_lower, share_above};
 pub use config::{ConfigError, Experiment, ExperimentConfig, MethodRun, OptimumConfig};
 pub use eval::{
-    CellResult, EpisodeResult, EvalPlan, Summary, episode_rngs, episode_seed, evaluate,
-    evaluate_cells, run_episode,
+    CellResult, EpisodeResult, EvalPlan, StepView, Summary, episode_rngs, episode_seed, evaluate,
+    evaluate_cells, run_episode, run_episode_observed,
 };
 pub use learned::{LearnedMethod, LearnedModel, Learner, model_folders};
 pub use learners::{
