@@ -103,8 +103,11 @@ mod tests {
         let replay = replay();
         let page = html(&replay).unwrap();
         assert!(!page.contains(DATA) && !page.contains(TITLE));
+        // The page holds exactly the record's JSON (the browser parses it
+        // exactly; serde_json's default float parser may be an ulp off).
+        assert_eq!(embedded(&page), serde_json::to_string(&replay).unwrap());
         let back: Replay = serde_json::from_str(embedded(&page)).unwrap();
-        assert_eq!(back, replay);
+        assert_eq!(back.tracks[0].steps, replay.tracks[0].steps);
     }
 
     #[test]

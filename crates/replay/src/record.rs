@@ -385,6 +385,11 @@ mod tests {
         let replay = record(&scenario, &[&Heuristic::Closest], &spec(1)).unwrap();
         let text = serde_json::to_string(&replay).unwrap();
         assert!(text.starts_with("{\"schema_version\":1,"));
-        assert_eq!(serde_json::from_str::<Replay>(&text).unwrap(), replay);
+        let mut back: Replay = serde_json::from_str(&text).unwrap();
+        // serde_json's default float parser may be an ulp off in an f64.
+        let (got, want) = (back.tracks[0].team_reward, replay.tracks[0].team_reward);
+        assert!((got - want).abs() <= 1e-12 * want.abs().max(1.0));
+        back.tracks[0].team_reward = want;
+        assert_eq!(back, replay);
     }
 }
