@@ -11,6 +11,7 @@ use pursuit_env::Scenario;
 use pursuit_experiments::{
     CellResult, LearnedMethod, Learner, Method, MethodParams, Summary, builtin, evaluate,
 };
+use pursuit_learn::OtherRules;
 use pursuit_learn::mappo::Sampling;
 use pursuit_reward::{RewardConfig, Scheme};
 use pursuit_rollout::{BasePolicy, Horizon, RolloutConfig, Search};
@@ -56,6 +57,11 @@ pub struct EvalArgs {
     /// the most probable one.
     #[arg(long)]
     stochastic: bool,
+    /// Let learned models serve rules they were not trained for (other
+    /// collision, capture or fly-move rules, or another step limit); without
+    /// it such a cell is an error.
+    #[arg(long)]
+    allow_other_rules: bool,
     /// Print one JSON object per evaluated cell, one per line.
     #[arg(long)]
     json: bool,
@@ -111,12 +117,15 @@ fn method(name: &str, params: &MethodParams, args: &EvalArgs) -> Result<Box<dyn 
         } else {
             Sampling::Greedy
         };
-        return Ok(Box::new(LearnedMethod::load(
-            name,
-            learner,
-            &args.model,
-            sampling,
-        )?));
+        let other_rules = if args.allow_other_rules {
+            OtherRules::Allow
+        } else {
+            OtherRules::Refuse
+        };
+        return Ok(Box::new(
+            LearnedMethod::load(name, learner, &args.model, sampling)?
+                .with_other_rules(other_rules),
+        ));
     }
     Ok(builtin(name, params)?)
 }

@@ -119,7 +119,9 @@ impl TrainProgress for TrainingBar {
     }
 
     fn trained(&self, index: usize, trained: &Trained) {
-        self.point(index, trained.curve.last().expect("at least one update"));
+        if let Some(last) = trained.curve.last() {
+            self.point(index, last);
+        }
         let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
         self.bar
             .set_message(format!("trainings {done}/{}", self.steps.len()));

@@ -8,8 +8,8 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pursuit_env::Scenario;
 use pursuit_experiments::{
-    CellResult, LearnedMethod, Learner, LearnerConfig, MODEL_DIR, Method, Summary, TrainSpec,
-    builtin, evaluate, train_cell,
+    CellResult, LAST_DIR, LearnedMethod, LearnedModel, Learner, LearnerConfig, MODEL_DIR, Method,
+    Summary, TrainSpec, Trained, builtin, evaluate, train_cell,
 };
 use pursuit_learn::dqn::DqnConfig;
 use pursuit_learn::mappo::{MappoConfig, Sampling};
@@ -50,7 +50,7 @@ pub struct TrainArgs {
     /// configs/dqn.toml, the built-in defaults).
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Burn backend (ndarray, flex; default: the configuration's, ndarray).
+    /// Burn backend (ndarray, flex; default: the configuration's, flex).
     #[arg(long, value_parser = cli::kebab::<Backend>)]
     backend: Option<Backend>,
     /// The training folder (default: runs/train/METHOD-NxM-REWARD-sSEED).
@@ -190,9 +190,25 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         opt(last.mean_length),
         opt(last.mean_reward)
     );
-    println!("wrote {} (model in {}/)", out.display(), MODEL_DIR);
+    println!(
+        "best model (highest mean training reward) at {} steps, in {}/; last model in {}/",
+        trained.best_step, MODEL_DIR, LAST_DIR
+    );
+    if trained.steps_per_fly_count.len() > 1 {
+        let total: u64 = trained.steps_per_fly_count.iter().map(|(_, s)| s).sum();
+        let shares: Vec<String> = trained
+            .steps_per_fly_count
+            .iter()
+            .map(|(flies, steps)| format!("{flies}: {:.2}%", 100.0 * *steps as f64 / total as f64))
+            .collect();
+        println!(
+            "share of training steps by fly count: {}",
+            shares.join(", ")
+        );
+    }
+    println!("wrote {}", out.display());
     if args.eval > 0 {
-        evaluate_against_closest(args.method, &out, &scenario, args.eval)?;
+        evaluate_against_closest(args.method, &out, &trained, &scenario, args.eval)?;
     }
     Ok(())
 }
@@ -211,24 +227,24 @@ fn opt(value: Option<f32>) -> String {
     value.map_or_else(|| "–".into(), |v| format!("{v:.2}"))
 }
 
-/// Greedy evaluation of the new model beside `closest` on the experiment
-/// runner's default evaluation seed.
+/// Greedy evaluation of the best and the last model beside `closest` on
+/// the experiment runner's default evaluation seed.
 fn evaluate_against_closest(
     learner: Learner,
     out: &std::path::Path,
+    trained: &Trained,
     scenario: &Scenario,
     episodes: u64,
 ) -> Result<()> {
     const SEED: u64 = 2024;
-    let learned = LearnedMethod::load(
-        learner.name(),
-        learner,
-        &[out.join(MODEL_DIR)],
-        Sampling::Greedy,
-    )?;
+    let served = |name: String, dir: &str, model: &LearnedModel| {
+        LearnedMethod::from_models(name, vec![(out.join(dir), model.clone())], Sampling::Greedy)
+    };
+    let best = served(learner.name().into(), MODEL_DIR, &trained.model);
+    let last = served(format!("{}-last", learner.name()), LAST_DIR, &trained.last);
     let closest = builtin("closest", &Default::default())?;
     let reward = RewardConfig::default();
-    for method in [&learned as &dyn Method, closest.as_ref()] {
+    for method in [&best as &dyn Method, &last, closest.as_ref()] {
         method.policy(scenario)?;
         let episodes = evaluate(
             scenario,
@@ -241,7 +257,7 @@ fn evaluate_against_closest(
         let summary = Summary::of(&episodes, scenario.flies());
         let r = CellResult::new(&method.name(), "", scenario, SEED, &summary);
         println!(
-            "eval {:<8} length {:7.2} ± {:.2}, captured all {:5.1}%, reward {:8.2} ± {:.2} ({} episodes, seed {SEED})",
+            "eval {:<10} length {:7.2} ± {:.2}, captured all {:5.1}%, reward {:8.2} ± {:.2} ({} episodes, seed {SEED})",
             r.method,
             r.mean_length,
             r.ci95_length,

@@ -44,6 +44,17 @@ pub use state::{Action, Cell, State};
 pub use step::{Env, MoveOutcome, SpiderEvent, Status, StepReport, step};
 pub use transition::{FlyOutcomes, landing_capture, spider_phase};
 
+/// Version of this crate's semantics: the rules and their presets, resets,
+/// [`step`], the allocation and the observation encodings ([`Observer`]).
+///
+/// Bump it with any change that makes a policy trained before act
+/// differently, or read its observations differently, under the same
+/// configuration. Trained models record it (`pursuit-learn`'s `model.toml`,
+/// and the reuse key of the experiments' training folders), so a changed
+/// environment never reuses a stale model: loading one is an error, and a
+/// training folder with another version is trained again.
+pub const SEMANTICS_VERSION: u32 = 1;
+
 /// The random generator used everywhere in the workspace: seeded, portable
 /// and fast.
 pub type SimRng = rand_chacha::ChaCha8Rng;

@@ -4,11 +4,12 @@
 use std::path::{Path, PathBuf};
 
 use pursuit_env::{Policy, Scenario};
-use pursuit_learn::LearnError;
 use pursuit_learn::dqn::DqnModel;
 use pursuit_learn::mappo::{MappoModel, Sampling};
+use pursuit_learn::{LearnError, OtherRules};
 
 use crate::method::{Method, MethodError};
+use crate::training::{MODEL_DIR, TRAIN_FILE};
 
 /// The file that marks a model folder.
 const MODEL_MARKER: &str = "model.toml";
@@ -66,23 +67,44 @@ impl LearnedModel {
         }
     }
 
-    /// Whether the model can serve `scenario`, or why not.
+    /// Whether the model can serve `scenario` under its training rules, or why not.
     pub fn check(&self, scenario: &Scenario) -> Result<(), LearnError> {
+        self.check_with(scenario, OtherRules::Refuse)
+    }
+
+    /// [`LearnedModel::check`], accepting other rules if `other_rules`
+    /// allows it (`pursuit_learn`'s `ModelSpec::check_with`).
+    pub fn check_with(
+        &self,
+        scenario: &Scenario,
+        other_rules: OtherRules,
+    ) -> Result<(), LearnError> {
         match self {
-            LearnedModel::Mappo(m) => m.spec.check(scenario),
-            LearnedModel::Dqn(m) => m.spec.check(scenario),
+            LearnedModel::Mappo(m) => m.spec.check_with(scenario, other_rules),
+            LearnedModel::Dqn(m) => m.spec.check_with(scenario, other_rules),
         }
     }
 
-    /// A policy for `scenario`; DQN's is always greedy.
+    /// A policy for `scenario` under the model's training rules; DQN's is
+    /// always greedy.
     pub fn policy(
         &self,
         scenario: &Scenario,
         sampling: Sampling,
     ) -> Result<Box<dyn Policy + Send>, LearnError> {
+        self.policy_with(scenario, sampling, OtherRules::Refuse)
+    }
+
+    /// [`LearnedModel::policy`], serving other rules if `other_rules` allows it.
+    pub fn policy_with(
+        &self,
+        scenario: &Scenario,
+        sampling: Sampling,
+        other_rules: OtherRules,
+    ) -> Result<Box<dyn Policy + Send>, LearnError> {
         Ok(match self {
-            LearnedModel::Mappo(m) => Box::new(m.policy(scenario, sampling)?),
-            LearnedModel::Dqn(m) => Box::new(m.policy(scenario)?),
+            LearnedModel::Mappo(m) => Box::new(m.policy_with(scenario, sampling, other_rules)?),
+            LearnedModel::Dqn(m) => Box::new(m.policy_with(scenario, other_rules)?),
         })
     }
 }
@@ -90,7 +112,8 @@ impl LearnedModel {
 /// Every model folder for `learner` at or below `path`, sorted: `path` itself
 /// if it holds a `model.toml`; else, if `path/models/<name>` or
 /// `path/<name>` exists (a run folder, or a folder of learners), the model
-/// folders below that; else every model folder below `path`.
+/// folders below that; else every model folder below `path`. Of a training
+/// folder (`train.toml`), only the best model (`model/`) is taken.
 pub fn model_folders(path: &Path, learner: Learner) -> Result<Vec<PathBuf>, MethodError> {
     if !path.exists() {
         return Err(MethodError::Other(format!(
@@ -119,6 +142,13 @@ pub fn model_folders(path: &Path, learner: Learner) -> Result<Vec<PathBuf>, Meth
 }
 
 fn collect(dir: &Path, found: &mut Vec<PathBuf>) -> std::io::Result<()> {
+    // A training folder holds the best model (`model/`, the one served)
+    // beside the last (`last/`, served only when named directly).
+    let best = dir.join(MODEL_DIR);
+    if dir.join(TRAIN_FILE).is_file() && best.join(MODEL_MARKER).is_file() {
+        found.push(best);
+        return Ok(());
+    }
     if dir.join(MODEL_MARKER).is_file() {
         found.push(dir.to_owned());
         return Ok(());
@@ -141,6 +171,7 @@ pub struct LearnedMethod {
     name: String,
     models: Vec<(PathBuf, LearnedModel)>,
     sampling: Sampling,
+    other_rules: OtherRules,
 }
 
 impl LearnedMethod {
@@ -176,23 +207,31 @@ impl LearnedMethod {
             name: name.into(),
             models,
             sampling,
+            other_rules: OtherRules::Refuse,
         }
+    }
+
+    /// The method serving scenarios under rules its models were not trained
+    /// for when `other_rules` allows it (by default it refuses them: see
+    /// `pursuit_learn`'s `ModelSpec::check_with`).
+    pub fn with_other_rules(mut self, other_rules: OtherRules) -> LearnedMethod {
+        self.other_rules = other_rules;
+        self
     }
 
     /// The model that serves `scenario`: the one trained on its exact shape,
     /// else the first whose description accepts it.
     fn model_for(&self, scenario: &Scenario) -> Result<&LearnedModel, MethodError> {
         let shape = (scenario.spiders(), scenario.flies());
-        let exact = self
-            .models
-            .iter()
-            .find(|(_, m)| m.trained_on() == shape && m.check(scenario).is_ok());
+        let exact = self.models.iter().find(|(_, m)| {
+            m.trained_on() == shape && m.check_with(scenario, self.other_rules).is_ok()
+        });
         if let Some((_, model)) = exact {
             return Ok(model);
         }
         let mut reasons = Vec::new();
         for (dir, model) in &self.models {
-            match model.check(scenario) {
+            match model.check_with(scenario, self.other_rules) {
                 Ok(()) => return Ok(model),
                 Err(e) => reasons.push(format!("{}: {e}", dir.display())),
             }
@@ -217,7 +256,7 @@ impl Method for LearnedMethod {
 
     fn policy(&self, scenario: &Scenario) -> Result<Box<dyn Policy + Send>, MethodError> {
         self.model_for(scenario)?
-            .policy(scenario, self.sampling)
+            .policy_with(scenario, self.sampling, self.other_rules)
             .map_err(|e| MethodError::Unsupported {
                 method: self.name.clone(),
                 spiders: scenario.spiders(),

@@ -43,6 +43,6 @@ pub use report::{
 pub use runner::{CellOutcome, Optimum, Progress, RunResults, Silent, rules_label, run};
 pub use stats::{Estimate, Z95};
 pub use training::{
-    CURVE_FILE, LearnerConfig, MODEL_DIR, TRAIN_FILE, TrainError, TrainProgress, TrainSpec,
-    Trained, read_curve, train_cell, write_curve,
+    CURVE_FILE, LAST_DIR, LearnerConfig, MODEL_DIR, TRAIN_FILE, TrainError, TrainProgress,
+    TrainSpec, Trained, read_curve, train_cell, write_curve,
 };

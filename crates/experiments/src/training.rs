@@ -4,12 +4,19 @@
 //!
 //! A training folder holds
 //! - `train.toml`: what was trained (learner and its configuration, cell,
-//!   rules, seed); two trainings with equal descriptions give equal models;
+//!   rules, seed, and the code's semantic versions,
+//!   `pursuit_learn::Versions`); two trainings with equal descriptions give
+//!   equal models;
 //! - `model/`: the model folder (`model.bpk`, `model.toml`) that
-//!   [`LearnedMethod`](crate::LearnedMethod) and `cargo xtask eval --model` load;
+//!   [`LearnedMethod`](crate::LearnedMethod) and `cargo xtask eval --model`
+//!   load: the best model by the early-stopping criterion (the highest mean
+//!   training episode reward; `pursuit_learn::Training`);
+//! - `last/`: the model folder of the last model (for resuming, and to
+//!   measure what training past the best did);
 //! - `curve.csv`: one row per update (environment steps, mean episode
 //!   reward and length, capture rate, losses, entropy, timing);
-//! - `timing.json`: the wall time and where it went.
+//! - `timing.json`: the wall time and where it went, the step of the best
+//!   model and the steps of each fly count.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -18,7 +25,7 @@ use std::time::Instant;
 use pursuit_env::{RulesFile, Scenario};
 use pursuit_learn::dqn::{self, DqnConfig, ValidDqnConfig};
 use pursuit_learn::mappo::{self, MappoConfig, ValidMappoConfig};
-use pursuit_learn::{CurvePoint, LearnError, Timing};
+use pursuit_learn::{CurvePoint, LearnError, Timing, Versions};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -63,6 +70,9 @@ struct TrainFile {
     spiders: usize,
     flies: usize,
     seed: u64,
+    /// The code's semantic versions: a folder trained by code that meant
+    /// something else is trained again, never reused.
+    versions: Versions,
     rules: RulesFile,
     #[serde(skip_serializing_if = "Option::is_none")]
     mappo: Option<MappoConfig>,
@@ -82,6 +92,7 @@ impl TrainSpec {
             spiders: self.scenario.spiders(),
             flies: self.scenario.flies(),
             seed: self.seed,
+            versions: Versions::CURRENT,
             rules: RulesFile::from(*self.scenario.rules()),
             mappo,
             dqn,
@@ -101,8 +112,16 @@ pub trait TrainProgress: Sync {
 /// A finished training.
 #[derive(Clone, Debug)]
 pub struct Trained {
-    /// The model.
+    /// The best model by the early-stopping criterion (`model/`), the one
+    /// evaluated by default.
     pub model: LearnedModel,
+    /// Environment steps at `model`.
+    pub best_step: u64,
+    /// The model at the end of the training (`last/`).
+    pub last: LearnedModel,
+    /// Environment steps with each fly count, as `(flies, steps)`
+    /// (`pursuit_learn::Training::steps_per_fly_count`).
+    pub steps_per_fly_count: Vec<(usize, u64)>,
     /// Its learning curve, one point per update.
     pub curve: Vec<CurvePoint>,
     /// Wall time of the training in seconds (of the original run when reused).
@@ -134,6 +153,12 @@ pub enum TrainError {
         /// The cause.
         source: csv::Error,
     },
+    /// `curve.csv` holds no point (a training always makes at least one).
+    #[error("{}: the learning curve has no rows", path.display())]
+    EmptyCurve {
+        /// The file.
+        path: PathBuf,
+    },
     /// `timing.json` could not be read.
     #[error("{}: {why}", path.display())]
     Json {
@@ -146,8 +171,10 @@ pub enum TrainError {
 
 /// The files of a training folder.
 pub const TRAIN_FILE: &str = "train.toml";
-/// The model folder inside a training folder.
+/// The model folder inside a training folder: the best model.
 pub const MODEL_DIR: &str = "model";
+/// The last model's folder inside a training folder.
+pub const LAST_DIR: &str = "last";
 /// The learning curve inside a training folder.
 pub const CURVE_FILE: &str = "curve.csv";
 const TIMING_FILE: &str = "timing.json";
@@ -174,22 +201,28 @@ pub fn train_cell(
         fs::remove_file(&train_path).map_err(|source| io(&train_path, source))?;
     }
     let start = Instant::now();
-    let (model, curve) = match &spec.learner {
+    let (model, last, best_step, steps_per_fly_count, curve) = match &spec.learner {
         LearnerConfig::Mappo(config) => {
-            let (model, curve) = mappo::train(config, spec.scenario, spec.seed, progress)?;
-            model.save(dir.join(MODEL_DIR))?;
-            (LearnedModel::Mappo(model), curve)
+            let t = mappo::train(config, spec.scenario, spec.seed, progress)?;
+            t.best.save(dir.join(MODEL_DIR))?;
+            t.last.save(dir.join(LAST_DIR))?;
+            let (best, last) = (LearnedModel::Mappo(t.best), LearnedModel::Mappo(t.last));
+            (best, last, t.best_step, t.steps_per_fly_count, t.curve)
         }
         LearnerConfig::Dqn(config) => {
-            let (model, curve) = dqn::train(config, spec.scenario, spec.seed, progress)?;
-            model.save(dir.join(MODEL_DIR))?;
-            (LearnedModel::Dqn(model), curve)
+            let t = dqn::train(config, spec.scenario, spec.seed, progress)?;
+            t.best.save(dir.join(MODEL_DIR))?;
+            t.last.save(dir.join(LAST_DIR))?;
+            let (best, last) = (LearnedModel::Dqn(t.best), LearnedModel::Dqn(t.last));
+            (best, last, t.best_step, t.steps_per_fly_count, t.curve)
         }
     };
     let wall_seconds = start.elapsed().as_secs_f64();
     write_curve(&dir.join(CURVE_FILE), &curve)?;
     let timing = TimingFile {
         wall_seconds,
+        best_step,
+        steps_per_fly_count: steps_per_fly_count.clone(),
         timing: curve.last().map(|p| p.timing).unwrap_or_default(),
     };
     let timing_path = dir.join(TIMING_FILE);
@@ -201,6 +234,9 @@ pub fn train_cell(
     fs::write(&train_path, description).map_err(|source| io(&train_path, source))?;
     Ok(Trained {
         model,
+        best_step,
+        last,
+        steps_per_fly_count,
         curve,
         wall_seconds,
         reused: false,
@@ -210,6 +246,10 @@ pub fn train_cell(
 #[derive(Serialize, Deserialize)]
 struct TimingFile {
     wall_seconds: f64,
+    /// Environment steps at the best model (`model/`).
+    best_step: u64,
+    /// `(flies, steps)` for each fly count trained on.
+    steps_per_fly_count: Vec<(usize, u64)>,
     timing: Timing,
 }
 
@@ -231,8 +271,12 @@ fn reuse(dir: &Path, spec: &TrainSpec, description: &str) -> Result<Option<Train
         })?;
     let curve = read_curve(&dir.join(CURVE_FILE))?;
     let model = LearnedModel::load(spec.learner.learner(), &dir.join(MODEL_DIR))?;
+    let last = LearnedModel::load(spec.learner.learner(), &dir.join(LAST_DIR))?;
     Ok(Some(Trained {
         model,
+        best_step: timing.best_step,
+        last,
+        steps_per_fly_count: timing.steps_per_fly_count,
         curve,
         wall_seconds: timing.wall_seconds,
         reused: true,
@@ -313,17 +357,24 @@ pub fn write_curve(path: &Path, curve: &[CurvePoint]) -> Result<(), TrainError> 
     writer.flush().map_err(|source| io(path, source))
 }
 
-/// Reads a learning curve written by [`write_curve`].
+/// Reads a learning curve written by [`write_curve`]; a curve without
+/// points (a header alone, or an empty file) is an error.
 pub fn read_curve(path: &Path) -> Result<Vec<CurvePoint>, TrainError> {
     let csv_error = |source| TrainError::Csv {
         path: path.to_owned(),
         source,
     };
     let mut reader = csv::Reader::from_path(path).map_err(csv_error)?;
-    reader
+    let curve = reader
         .deserialize::<CurveRow>()
         .map(|row| row.map(CurvePoint::from).map_err(csv_error))
-        .collect()
+        .collect::<Result<Vec<_>, _>>()?;
+    if curve.is_empty() {
+        return Err(TrainError::EmptyCurve {
+            path: path.to_owned(),
+        });
+    }
+    Ok(curve)
 }
 
 fn io(path: &Path, source: std::io::Error) -> TrainError {

@@ -408,3 +408,85 @@ fn trainings_do_not_depend_on_the_thread_count() {
     };
     assert_eq!(run(1), run(3));
 }
+
+#[test]
+fn a_training_folder_keeps_the_best_and_the_last_model_under_its_versions() {
+    let dir = temp("best-last");
+    let scenario = Scenario::new(small_rules().resolve(), 1, 1).unwrap();
+    let config = MappoConfig {
+        total_steps: 2048,
+        ..tiny_mappo()
+    };
+    let spec = TrainSpec {
+        learner: LearnerConfig::Mappo(config.check().unwrap()),
+        scenario,
+        seed: 5,
+    };
+    let first = train_cell(&dir, &spec, &mut |_| {}).unwrap();
+    for folder in ["model", "last"] {
+        assert!(dir.join(folder).join("model.toml").is_file(), "{folder}");
+    }
+    let best_reward = first
+        .curve
+        .iter()
+        .filter_map(|p| p.mean_reward)
+        .fold(f32::NEG_INFINITY, f32::max);
+    let at_best = first.curve.iter().find(|p| p.steps == first.best_step);
+    assert_eq!(at_best.and_then(|p| p.mean_reward), Some(best_reward));
+    let again = train_cell(&dir, &spec, &mut |_| panic!("trained again")).unwrap();
+    assert_eq!(again.best_step, first.best_step);
+    assert_eq!(
+        pursuit_experiments::model_folders(&dir, Learner::Mappo).unwrap(),
+        [dir.join("model")],
+        "a training folder serves its best model only"
+    );
+    // Other capture rules are served only when asked for.
+    let contact = RulesFile {
+        preset: Some(Preset::Contact),
+        ..small_rules()
+    };
+    let contact = Scenario::new(contact.resolve(), 1, 1).unwrap();
+    let load = || {
+        LearnedMethod::load(
+            "mappo",
+            Learner::Mappo,
+            std::slice::from_ref(&dir),
+            Sampling::Greedy,
+        )
+        .unwrap()
+    };
+    let refused = load().policy(&contact).err().expect("other rules refused");
+    assert!(
+        refused.to_string().contains("capture_on_fly_landing"),
+        "{refused}"
+    );
+    let allowed = load().with_other_rules(pursuit_learn::OtherRules::Allow);
+    assert!(allowed.policy(&contact).is_ok());
+
+    // The reuse key holds the code's semantic versions.
+    let train_toml = dir.join("train.toml");
+    let text = std::fs::read_to_string(&train_toml).unwrap();
+    let learn = format!("learn = {}", pursuit_learn::Versions::CURRENT.learn);
+    assert!(
+        text.contains("[versions]") && text.contains(&learn),
+        "{text}"
+    );
+    std::fs::write(&train_toml, text.replace(&learn, "learn = 0")).unwrap();
+    assert!(!train_cell(&dir, &spec, &mut |_| {}).unwrap().reused);
+
+    // A header-only curve is an error naming the file, not a panic.
+    let curve = dir.join("curve.csv");
+    let header = std::fs::read_to_string(&curve).unwrap();
+    let header = header.lines().next().unwrap().to_owned();
+    std::fs::write(&curve, format!("{header}\n")).unwrap();
+    let error = read_curve(&curve).unwrap_err().to_string();
+    assert!(
+        error.contains("curve.csv") && error.contains("no rows"),
+        "{error}"
+    );
+    let error = train_cell(&dir, &spec, &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("no rows"), "{error}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

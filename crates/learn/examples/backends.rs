@@ -54,7 +54,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         ..DqnConfig::default()
                     }
                     .check()?;
-                    dqn::train(&config, scenario, 1, &mut |_| {})?.1
+                    dqn::train(&config, scenario, 1, &mut |_| {})?.curve
                 }
                 _ => {
                     let config = MappoConfig {
@@ -64,7 +64,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         ..MappoConfig::default()
                     }
                     .check()?;
-                    mappo::train(&config, scenario, 1, &mut |_| {})?.1
+                    mappo::train(&config, scenario, 1, &mut |_| {})?.curve
                 }
             })
         };

@@ -18,6 +18,7 @@ mod common;
 use std::time::Instant;
 
 use pursuit_env::Scenario;
+use pursuit_learn::Training;
 use pursuit_learn::dqn::{self, DqnConfig, DqnModel, ValidDqnConfig};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -47,7 +48,9 @@ fn train(
 ) -> Result<DqnModel, Box<dyn std::error::Error>> {
     let started = Instant::now();
     let mut points = 0u64;
-    let (model, curve) = dqn::train(config, scenario, seed, &mut |p| {
+    let Training {
+        best: model, curve, ..
+    } = dqn::train(config, scenario, seed, &mut |p| {
         points += 1;
         if points.is_multiple_of(10) {
             println!(

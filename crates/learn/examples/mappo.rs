@@ -16,6 +16,7 @@ mod common;
 use std::time::Instant;
 
 use pursuit_env::Scenario;
+use pursuit_learn::Training;
 use pursuit_learn::mappo::{self, MappoConfig, MappoModel, Sampling, ValidMappoConfig};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -55,7 +56,9 @@ fn train(
     out: Option<&str>,
 ) -> Result<MappoModel, Box<dyn std::error::Error>> {
     let started = Instant::now();
-    let (model, curve) = mappo::train(config, scenario, seed, &mut |p| {
+    let Training {
+        best: model, curve, ..
+    } = mappo::train(config, scenario, seed, &mut |p| {
         if p.updates % 10 == 0 {
             println!(
                 "steps {:8} reward {:8.2} length {:6.1} capture {:4.2} | pl {:+.4} vl {:.4} ent {:.3} | {:.0} steps/s",

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use pursuit_env::EnvError;
 use thiserror::Error;
 
+use crate::common::folder::Versions;
 use crate::common::params::ParamsError;
 
 /// Everything that can go wrong when training, saving, loading or serving a
@@ -46,6 +47,30 @@ pub enum LearnError {
         path: PathBuf,
         /// Burn's message.
         message: String,
+    },
+    /// A model made by code of other semantic versions.
+    #[error(
+        "model {} was made under versions {found}, this code is {current}: its environment, reward or training meant something else; train it again",
+        path.display()
+    )]
+    Version {
+        /// The model description.
+        path: PathBuf,
+        /// Its versions.
+        found: Versions,
+        /// This code's.
+        current: Versions,
+    },
+    /// A model asked to serve a scenario under rules it was not trained
+    /// for, without the caller allowing it.
+    #[error(
+        "the model was trained for {trained} under other rules: {differences}; allow it explicitly to serve it anyway (`OtherRules::Allow`, `--allow-other-rules`)"
+    )]
+    OtherRules {
+        /// The training scenario, in words.
+        trained: String,
+        /// Each rule that differs, trained and requested.
+        differences: String,
     },
     /// A model asked to serve a scenario it was not trained for.
     #[error("the model was trained for {trained}; it cannot serve {requested}: {why}")]

@@ -24,7 +24,7 @@
 //! weights are drawn on the host, not by Burn's process-wide generator),
 //! so a training run is reproducible bit for bit. Nothing here prints.
 //!
-//! Speed notes: the `flex` backend trains about 1.6 times faster than
+//! Speed notes: the `flex` backend (the default) trains about 1.6 times faster than
 //! `ndarray` here (see the `backends` example); and training starts by
 //! raising glibc's heap-trim threshold (`keep_freed_memory` in
 //! [`common::backend`]), without which a quarter of a run went to page
@@ -36,7 +36,8 @@
 //!
 //! let config = ValidMappoConfig::paper();
 //! let scenario = Scenario::paper(4, 10)?;
-//! let (model, curve) = mappo::train(&config, scenario, 7, &mut |_| {})?;
+//! let training = mappo::train(&config, scenario, 7, &mut |_| {})?;
+//! let model = training.best; // `training.last` is the last model
 //! model.save("runs/mappo-4x10")?;
 //! let policy = model.policy(&scenario, Sampling::Greedy)?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
@@ -48,6 +49,7 @@ mod error;
 pub mod mappo;
 
 pub use common::backend::Backend;
-pub use common::curve::{CurvePoint, Timing};
+pub use common::curve::{CurvePoint, Timing, Training};
+pub use common::folder::{OtherRules, Versions};
 pub use error::LearnError;
 pub use mappo::{MappoConfig, MappoModel, MappoPolicy, ValidMappoConfig, train};

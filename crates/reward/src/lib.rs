@@ -28,6 +28,15 @@
 use pursuit_env::{AllocationRule, Cell, MoveOutcome, Scenario, State, StepReport};
 use serde::{Deserialize, Serialize};
 
+/// Version of this crate's semantics: what each component computes and when
+/// (the weights are configuration, not semantics).
+///
+/// Bump it with any change that gives a different reward for the same step
+/// under the same configuration. Trained models record it beside
+/// `pursuit_env::SEMANTICS_VERSION`, so a model trained on another reward is
+/// refused rather than reused.
+pub const SEMANTICS_VERSION: u32 = 1;
+
 /// The weight of every component. Each is added as given, so penalties are
 /// negative numbers.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

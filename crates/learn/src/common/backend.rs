@@ -3,7 +3,7 @@
 use burn::tensor::Device;
 use serde::{Deserialize, Serialize};
 
-/// A CPU backend of Burn, chosen in configuration (`backend = "ndarray"`).
+/// A CPU backend of Burn, chosen in configuration (`backend = "flex"`).
 ///
 /// Both run on the calling thread only: the workspace enables neither Burn's
 /// `rayon` feature nor ndarray's `multi-threads`, because experiments run
@@ -11,11 +11,13 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Backend {
-    /// `burn-ndarray` (deprecated upstream in Burn 0.22, still the fastest
-    /// for this crate's small networks; see the `backends` example).
-    #[default]
+    /// `burn-ndarray` (deprecated upstream since Burn 0.22 in favour of
+    /// flex; still selectable, and covered by a test).
     Ndarray,
-    /// `burn-flex`, Burn's pure-Rust CPU backend.
+    /// `burn-flex`, Burn's pure-Rust CPU backend (the default: the
+    /// successor of ndarray upstream, and about 1.6 times faster for this
+    /// crate's small networks; see `cargo xtask bench-train`).
+    #[default]
     Flex,
 }
 
@@ -35,7 +37,7 @@ impl Backend {
     pub fn device(self) -> Device {
         match self {
             // Burn 0.22 deprecates the ndarray device in favour of flex; it
-            // stays selectable (and the default) while it measures faster.
+            // stays selectable for comparisons and older configurations.
             #[allow(deprecated)]
             Backend::Ndarray => Device::ndarray(),
             Backend::Flex => Device::flex(),

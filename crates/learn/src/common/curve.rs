@@ -125,6 +125,72 @@ impl EpisodeWindow {
     }
 }
 
+/// A finished training run: the model that was best by the early-stopping
+/// criterion, the last model, and the learning curve.
+///
+/// SPEC section 6 stops a run `patience` steps after its best mean episode
+/// reward, so the last model is that much training past its best; `best` is
+/// the one to evaluate, `last` the one to resume from. Both carry the same
+/// description (configuration, scenario, seed).
+#[derive(Clone, Debug)]
+pub struct Training<M> {
+    /// The model right after the update whose mean episode reward (the
+    /// curve's `mean_reward`, [`EarlyStopping`]'s criterion) was the
+    /// highest; the last model if no episode ever finished.
+    pub best: M,
+    /// Environment steps at `best` (the last step when no episode finished).
+    pub best_step: u64,
+    /// The model at the end of the run.
+    pub last: M,
+    /// One point per update (MAPPO) or per `steps_per_point` (DQN).
+    pub curve: Vec<CurvePoint>,
+    /// Environment steps with each fly count of the training, as
+    /// `(flies, steps)` (one entry without a fly mix).
+    pub steps_per_fly_count: Vec<(usize, u64)>,
+}
+
+/// Tracks the best model of a run by [`EarlyStopping`]'s criterion.
+#[derive(Clone, Debug)]
+pub(crate) struct BestModel<N> {
+    stopping: EarlyStopping,
+    best: Option<N>,
+}
+
+impl<N> BestModel<N> {
+    pub(crate) fn new(patience: u64) -> BestModel<N> {
+        BestModel {
+            stopping: EarlyStopping::new(patience),
+            best: None,
+        }
+    }
+
+    /// Records the mean reward after `steps`, keeping `snapshot()` when it
+    /// is a new best; returns whether to stop.
+    pub(crate) fn observe(
+        &mut self,
+        steps: u64,
+        mean_reward: Option<f32>,
+        snapshot: impl FnOnce() -> N,
+    ) -> bool {
+        let stop = self.stopping.observe(steps, mean_reward);
+        if self.stopping.best().is_some_and(|(_, at)| at == steps) {
+            self.best = Some(snapshot());
+        }
+        stop
+    }
+
+    /// `(best, best_step)`, or `(last, steps)` when no mean was measured.
+    pub(crate) fn finish(self, last: &N, steps: u64) -> (N, u64)
+    where
+        N: Clone,
+    {
+        match (self.best, self.stopping.best()) {
+            (Some(best), Some((_, at))) => (best, at),
+            _ => (last.clone(), steps),
+        }
+    }
+}
+
 /// SPEC section 6's rule: stop when the mean episode reward has not
 /// improved for `patience` environment steps (`0`: never).
 #[derive(Clone, Debug)]

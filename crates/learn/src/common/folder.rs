@@ -14,8 +14,63 @@ use super::params::LearnerParams;
 use super::vec_env::VecEnv;
 use crate::error::LearnError;
 
-/// Version of the model-folder layout written by this crate.
-pub const FORMAT: u32 = 1;
+/// Version of the model-folder layout written by this crate (2: the
+/// `[versions]` table).
+pub const FORMAT: u32 = 2;
+
+/// Version of this crate's training semantics: observation switches and
+/// their defaults, network shapes, losses, advantage estimation, what ends
+/// an episode for the critic, how a fly mix is stepped. Bump it with any
+/// change that makes training with the same configuration and seed mean
+/// something else (2: flex default, balanced fly mix, best checkpoint, time
+/// limit terminal for MAPPO's critic).
+pub const LEARN_VERSION: u32 = 2;
+
+/// The semantic versions a model was made under: the environment's, the
+/// reward's and the learners'. A model of other versions is refused (see
+/// [`ModelSpec::read`]), and training folders are keyed on them, so that
+/// changed code never serves or reuses a stale model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Versions {
+    /// `pursuit_env::SEMANTICS_VERSION`.
+    pub env: u32,
+    /// `pursuit_reward::SEMANTICS_VERSION`.
+    pub reward: u32,
+    /// [`LEARN_VERSION`].
+    pub learn: u32,
+}
+
+impl Versions {
+    /// The versions of the code running now.
+    pub const CURRENT: Versions = Versions {
+        env: pursuit_env::SEMANTICS_VERSION,
+        reward: pursuit_reward::SEMANTICS_VERSION,
+        learn: LEARN_VERSION,
+    };
+}
+
+impl std::fmt::Display for Versions {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "env {}, reward {}, learn {}",
+            self.env, self.reward, self.learn
+        )
+    }
+}
+
+/// Whether a model may serve a scenario whose rules differ from its
+/// training rules in what it cannot observe (collisions, captures, fly
+/// moves, the step limit; see [`ModelSpec::check_with`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum OtherRules {
+    /// Such a scenario is an [`LearnError::OtherRules`] error (the default).
+    #[default]
+    Refuse,
+    /// Serve it anyway, as the caller asked explicitly.
+    Allow,
+}
 
 /// The weights file inside a model folder.
 pub const WEIGHTS_FILE: &str = "model.bpk";
@@ -75,6 +130,8 @@ pub struct ModelSpec<C> {
     pub max_flies: usize,
     /// Seed of the training run.
     pub seed: u64,
+    /// The semantic versions of the code that trained the model.
+    pub versions: Versions,
     /// The training rules; a served scenario needs the same grid and actions.
     pub rules: Rules,
     /// The training configuration (its `obs.max_flies` resolved).
@@ -93,6 +150,7 @@ impl<C: LearnerParams> ModelSpec<C> {
             flies: scenario.flies(),
             max_flies,
             seed,
+            versions: Versions::CURRENT,
             rules: *scenario.rules(),
             config,
         }
@@ -122,11 +180,68 @@ impl<C: LearnerParams> ModelSpec<C> {
         )
     }
 
-    /// Whether the model can serve `scenario`: the same spider count, grid
-    /// and action set, and no more flies than its fly slots. Other rules
-    /// (collisions, capture, time limit) may differ: the observations mean
-    /// the same under them.
+    /// Whether the model can serve `scenario` under its training rules:
+    /// [`ModelSpec::check_with`] refusing other rules.
     pub fn check(&self, scenario: &Scenario) -> Result<(), LearnError> {
+        self.check_with(scenario, OtherRules::Refuse)
+    }
+
+    /// Whether the model can serve `scenario`: always the same spider
+    /// count, grid and action set, and no more flies than its fly slots
+    /// (else [`LearnError::Incompatible`]); and unless `other_rules` allows
+    /// it, the same dynamics: spider collisions, both capture rules, fly
+    /// moves and the step limit (else [`LearnError::OtherRules`]). Those
+    /// leave the observations' meaning intact but not what the policy
+    /// learned to do with them. The reset margin may differ: it changes
+    /// only where episodes start.
+    pub fn check_with(
+        &self,
+        scenario: &Scenario,
+        other_rules: OtherRules,
+    ) -> Result<(), LearnError> {
+        self.check_shape(scenario)?;
+        let (a, b) = (&self.rules, scenario.rules());
+        let mut differences = Vec::new();
+        let mut differ = |name: &str, trained: String, requested: String| {
+            if trained != requested {
+                differences.push(format!("{name} {trained} (trained) ≠ {requested}"));
+            }
+        };
+        differ(
+            "spider_collisions",
+            a.spider_collisions.to_string(),
+            b.spider_collisions.to_string(),
+        );
+        differ(
+            "capture_on_spider_move",
+            a.capture_on_spider_move.to_string(),
+            b.capture_on_spider_move.to_string(),
+        );
+        differ(
+            "capture_on_fly_landing",
+            a.capture_on_fly_landing.to_string(),
+            b.capture_on_fly_landing.to_string(),
+        );
+        differ(
+            "fly_moves",
+            format!("{:?}", a.fly_moves),
+            format!("{:?}", b.fly_moves),
+        );
+        differ(
+            "max_steps",
+            a.max_steps.to_string(),
+            b.max_steps.to_string(),
+        );
+        if differences.is_empty() || other_rules == OtherRules::Allow {
+            return Ok(());
+        }
+        Err(LearnError::OtherRules {
+            trained: describe(self.spiders, self.flies, a),
+            differences: differences.join(", "),
+        })
+    }
+
+    fn check_shape(&self, scenario: &Scenario) -> Result<(), LearnError> {
         let (a, b) = (&self.rules, scenario.rules());
         let why = if scenario.spiders() != self.spiders {
             Some(format!(
@@ -180,6 +295,24 @@ impl<C: LearnerParams> ModelSpec<C> {
                 message: format!(
                     "format {} is not {FORMAT}, the one this crate reads",
                     spec.format
+                ),
+            });
+        }
+        if spec.versions != Versions::CURRENT {
+            return Err(LearnError::Version {
+                path,
+                found: spec.versions,
+                current: Versions::CURRENT,
+            });
+        }
+        let slots = spec.config.obs().max_flies;
+        if slots != Some(spec.max_flies) {
+            return Err(LearnError::ModelToml {
+                path,
+                message: format!(
+                    "max_flies = {} disagrees with [config.obs] max_flies = {}",
+                    spec.max_flies,
+                    slots.map_or("(unset)".into(), |m| m.to_string())
                 ),
             });
         }

@@ -153,6 +153,26 @@ impl Shared<'_> {
             format!("{:?}", self.fly_mix),
             self.obs.accepts_mix(self.fly_mix),
             "a list of fly counts ≥ 1, none above `obs.max_flies`",
+        )?;
+        let distinct = self
+            .fly_mix
+            .iter()
+            .enumerate()
+            .all(|(i, m)| !self.fly_mix[..i].contains(m));
+        require(
+            "fly_mix",
+            format!("{:?}", self.fly_mix),
+            distinct,
+            "distinct fly counts (each gets an equal share of the steps)",
+        )?;
+        // Fewer copies than counts would leave some counts without an
+        // episode until others finish, and a short run would never train
+        // them at all.
+        require(
+            "envs",
+            self.envs,
+            self.envs >= self.fly_mix.len(),
+            "at least the number of counts in `fly_mix`, so that every count is trained from the first step",
         )
     }
 }

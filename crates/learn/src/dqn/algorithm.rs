@@ -17,16 +17,17 @@ use super::loss::{TdInputs, huber, td_targets};
 use super::model::{DqnModel, ModelSpec, QShape, q_values};
 use crate::common::backend::keep_freed_memory;
 use crate::common::clip::clip_global_norm;
-use crate::common::curve::{CurvePoint, EarlyStopping, EpisodeWindow, Timing};
+use crate::common::curve::{BestModel, CurvePoint, EpisodeWindow, Timing, Training};
 use crate::common::network::{SlotMlp, argmax};
 use crate::common::replay::{ReplayBatch, ReplayBuffer, ReplayShape, StepBatch};
 use crate::common::seed::{Stream, rng};
 use crate::common::vec_env::{EpisodeStats, VecEnv};
 use crate::error::LearnError;
 
-/// Trains independent DQN learners on `scenario` and returns the final
-/// (online) networks and the learning curve; `progress` sees every curve
-/// point as it is made (nothing here prints).
+/// Trains independent DQN learners on `scenario` and returns the best
+/// (online) networks by the early-stopping criterion, the last ones and the
+/// learning curve (see [`Training`]); `progress` sees every curve point as
+/// it is made (nothing here prints).
 ///
 /// The run is a pure function of `(config, scenario, seed)`: environment
 /// resets and fly moves, ε-greedy draws, replay sampling and network
@@ -44,7 +45,7 @@ pub fn train(
     scenario: Scenario,
     seed: u64,
     progress: &mut dyn FnMut(&CurvePoint),
-) -> Result<(DqnModel, Vec<CurvePoint>), LearnError> {
+) -> Result<Training<DqnModel>, LearnError> {
     keep_freed_memory();
     let spec = ModelSpec::new(config, &scenario, seed);
     let shape = spec.shape()?;
@@ -61,7 +62,7 @@ pub fn train(
     let mut optim = AdamConfig::new().init();
     let mut run = Run::new(config, &spec, &shape, seed, device)?;
     let mut curve = Vec::new();
-    let mut stopping = EarlyStopping::new(config.patience);
+    let mut best = BestModel::new(config.patience);
     let start = Instant::now();
     while run.steps < config.total_steps {
         let acting = Instant::now();
@@ -80,13 +81,25 @@ pub fn train(
             let point = run.point();
             progress(&point);
             curve.push(point);
-            if stopping.observe(run.steps, point.mean_reward) {
+            if best.observe(run.steps, point.mean_reward, || online.valid()) {
                 break;
             }
         }
     }
-    let net = online.valid();
-    Ok((DqnModel { net, spec, shape }, curve))
+    let last = online.valid();
+    let (best, best_step) = best.finish(&last, run.steps);
+    let model = |net| DqnModel {
+        net,
+        spec: spec.clone(),
+        shape: shape.clone(),
+    };
+    Ok(Training {
+        best: model(best),
+        best_step,
+        last: model(last),
+        curve,
+        steps_per_fly_count: run.venv.steps_per_fly_count(),
+    })
 }
 
 /// The state of a run between environment steps.

@@ -78,9 +78,9 @@ pub struct DqnConfig {
     pub reward_scale: f32,
     /// Observation switches (`[obs]`) of the local observation.
     pub obs: ObsSwitches,
-    /// Fly counts of the training environments, as `MappoConfig::fly_mix`:
-    /// environment `e` has `fly_mix[e % len]` flies; empty: the training
-    /// scenario's count.
+    /// Fly counts of the training episodes, as `MappoConfig::fly_mix`: an
+    /// equal share of the environment steps for each distinct count (`envs`
+    /// at least the number of counts); empty: the training scenario's count.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub fly_mix: Vec<usize>,
     /// Reward scheme and weights (`[reward]`; each spider learns from its
@@ -91,7 +91,7 @@ pub struct DqnConfig {
 impl Default for DqnConfig {
     fn default() -> Self {
         DqnConfig {
-            backend: Backend::Ndarray,
+            backend: Backend::Flex,
             learning_rate: 5e-4,
             gamma: 0.99,
             buffer_size: 100_000,

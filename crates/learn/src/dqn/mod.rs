@@ -26,7 +26,8 @@
 //!
 //! let config = ValidDqnConfig::paper();
 //! let scenario = Scenario::paper(4, 10)?;
-//! let (model, curve) = dqn::train(&config, scenario, 7, &mut |_| {})?;
+//! let training = dqn::train(&config, scenario, 7, &mut |_| {})?;
+//! let model = training.best; // `training.last` is the last model
 //! model.save("runs/dqn-4x10")?;
 //! let policy = model.policy(&scenario)?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())

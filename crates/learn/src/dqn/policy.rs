@@ -6,6 +6,7 @@ use burn::tensor::Device;
 use pursuit_env::{Action, Observer, Policy, Scenario, SimRng, State};
 
 use super::model::{DqnModel, QShape, q_values};
+use crate::common::folder::OtherRules;
 use crate::common::network::{SlotMlp, argmax};
 use crate::error::LearnError;
 
@@ -24,7 +25,17 @@ impl DqnModel {
     /// A greedy policy for `scenario`, or why the model cannot serve it (see
     /// [`ModelSpec::check`](super::model::ModelSpec::check)).
     pub fn policy(&self, scenario: &Scenario) -> Result<DqnPolicy, LearnError> {
-        self.spec.check(scenario)?;
+        self.policy_with(scenario, OtherRules::Refuse)
+    }
+
+    /// [`DqnModel::policy`], serving other rules if `other_rules` allows it
+    /// (see [`ModelSpec::check_with`](super::model::ModelSpec::check_with)).
+    pub fn policy_with(
+        &self,
+        scenario: &Scenario,
+        other_rules: OtherRules,
+    ) -> Result<DqnPolicy, LearnError> {
+        self.spec.check_with(scenario, other_rules)?;
         let observer = self.spec.observer(*scenario)?;
         Ok(DqnPolicy {
             net: self.net.clone(),

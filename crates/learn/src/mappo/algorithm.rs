@@ -16,14 +16,15 @@ use super::model::{MappoModel, MappoNet, ModelSpec, NetShape};
 use crate::common::backend::keep_freed_memory;
 use crate::common::buffer::{BufferShape, MinibatchData, RolloutBuffer};
 use crate::common::clip::clip_global_norm;
-use crate::common::curve::{CurvePoint, EarlyStopping, EpisodeWindow, Timing};
+use crate::common::curve::{BestModel, CurvePoint, EpisodeWindow, Timing, Training};
 use crate::common::seed::{Stream, rng};
 use crate::common::vec_env::{EpisodeStats, VecEnv};
 use crate::error::LearnError;
 
-/// Trains MAPPO on `scenario` and returns the final model and its learning
-/// curve; `progress` sees every curve point as it is made (nothing here
-/// prints).
+/// Trains MAPPO on `scenario` and returns the best model by the
+/// early-stopping criterion, the last model and the learning curve (see
+/// [`Training`]); `progress` sees every curve point as it is made (nothing
+/// here prints).
 ///
 /// The run is a pure function of `(config, scenario, seed)`: environment
 /// resets and fly moves, action sampling, minibatch shuffling and network
@@ -39,7 +40,7 @@ pub fn train(
     scenario: Scenario,
     seed: u64,
     progress: &mut dyn FnMut(&CurvePoint),
-) -> Result<(MappoModel, Vec<CurvePoint>), LearnError> {
+) -> Result<Training<MappoModel>, LearnError> {
     keep_freed_memory();
     let spec = ModelSpec::new(config, &scenario, seed);
     let shape = spec.shape()?;
@@ -49,7 +50,7 @@ pub fn train(
     let mut optim = AdamConfig::new().with_epsilon(1e-5).init();
     let mut run = Run::new(config, &spec, &shape, seed, device.clone())?;
     let mut curve = Vec::new();
-    let mut stopping = EarlyStopping::new(config.patience);
+    let mut best = BestModel::new(config.patience);
     let start = Instant::now();
     while run.steps < config.total_steps {
         let rollout_start = Instant::now();
@@ -63,12 +64,24 @@ pub fn train(
         let point = run.point(diagnostics);
         progress(&point);
         curve.push(point);
-        if stopping.observe(run.steps, point.mean_reward) {
+        if best.observe(run.steps, point.mean_reward, || net.valid()) {
             break;
         }
     }
-    let net = net.valid();
-    Ok((MappoModel { net, spec, shape }, curve))
+    let last = net.valid();
+    let (best, best_step) = best.finish(&last, run.steps);
+    let model = |net| MappoModel {
+        net,
+        spec: spec.clone(),
+        shape: shape.clone(),
+    };
+    Ok(Training {
+        best: model(best),
+        best_step,
+        last: model(last),
+        curve,
+        steps_per_fly_count: run.venv.steps_per_fly_count(),
+    })
 }
 
 /// Mean losses of an update's last epoch: policy, value, entropy.
@@ -86,9 +99,6 @@ struct Run<'a> {
     status: Vec<Status>,
     final_global: Vec<f32>,
     finished: Vec<EpisodeStats>,
-    /// `(t, e)` of every truncation in the rollout, and its final global state.
-    truncated: Vec<(usize, usize)>,
-    truncated_global: Vec<f32>,
     window: EpisodeWindow,
     action_rng: SimRng,
     shuffle_rng: SimRng,
@@ -128,8 +138,6 @@ impl<'a> Run<'a> {
             status: vec![Status::Running; e],
             final_global: vec![0.0; e * observer.global_len()],
             finished: Vec::new(),
-            truncated: Vec::new(),
-            truncated_global: Vec::new(),
             window: EpisodeWindow::default(),
             action_rng: rng(seed, Stream::Actions, 0),
             shuffle_rng: rng(seed, Stream::Shuffle, 0),
@@ -182,7 +190,6 @@ impl<'a> Run<'a> {
         self.venv.observe(&mut actor, &mut global);
         let inference = Instant::now();
         let bootstrap = forward_values(net, self.shape, &global, [e, s.global_len], &self.device);
-        self.bootstrap_truncations(net);
         self.timing.inference_secs += inference.elapsed().as_secs_f64();
         self.buffer.fill_next_values(&bootstrap);
         self.buffer
@@ -196,11 +203,16 @@ impl<'a> Run<'a> {
         Ok(())
     }
 
-    /// Copies step `t`'s rewards and statuses into the buffer, and keeps the
-    /// final states of truncated episodes for their bootstrap.
+    /// Copies step `t`'s rewards and statuses into the buffer.
+    ///
+    /// A truncated episode goes in as terminated: the critic's global state
+    /// holds `t / max_steps`, so the time limit is part of the state it
+    /// values and nothing follows it (Pardo et al. 2018, "Time Limits in
+    /// Reinforcement Learning"). Bootstrapping from `V(s_T)` instead would
+    /// ask the critic for the future of a time it never sees in training.
     fn record_step(&mut self, t: usize) {
         let s = self.buffer.shape;
-        let (n, e, k, g) = (s.spiders, s.envs, s.values, s.global_len);
+        let (n, e, k) = (s.spiders, s.envs, s.values);
         let scale = self.config.reward_scale;
         for env in 0..e {
             let rewards = &self.rewards[env * n..(env + 1) * n];
@@ -212,37 +224,11 @@ impl<'a> Run<'a> {
                     .for_each(|(o, r)| *o = r * scale),
                 Credit::Team => out[0] = rewards.iter().sum::<f32>() * scale,
             }
-            self.buffer.status[t * e + env] = self.status[env];
-            if self.status[env] == Status::Truncated {
-                self.truncated.push((t, env));
-                self.truncated_global
-                    .extend_from_slice(&self.final_global[env * g..(env + 1) * g]);
-            }
+            self.buffer.status[t * e + env] = match self.status[env] {
+                Status::Truncated => Status::Terminated,
+                status => status,
+            };
         }
-    }
-
-    /// One critic pass over every truncated episode's final state: the
-    /// next value of a truncated step.
-    fn bootstrap_truncations(&mut self, net: &MappoNet) {
-        if self.truncated.is_empty() {
-            return;
-        }
-        let s = self.buffer.shape;
-        let (e, k) = (s.envs, s.values);
-        let rows = self.truncated.len();
-        let values = forward_values(
-            net,
-            self.shape,
-            &self.truncated_global,
-            [rows, s.global_len],
-            &self.device,
-        );
-        for (j, &(t, env)) in self.truncated.iter().enumerate() {
-            let at = (t * e + env) * k;
-            self.buffer.next_values[at..at + k].copy_from_slice(&values[j * k..(j + 1) * k]);
-        }
-        self.truncated.clear();
-        self.truncated_global.clear();
     }
 
     /// `epochs` passes of shuffled minibatches over the buffer.

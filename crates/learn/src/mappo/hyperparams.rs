@@ -102,11 +102,13 @@ pub struct MappoConfig {
     pub normalize_advantages: bool,
     /// Observation switches (`[obs]`).
     pub obs: ObsSwitches,
-    /// Fly counts of the training environments: environment `e` has
-    /// `fly_mix[e % len]` flies, so that one model learns a whole range
-    /// (SPEC section 5's variable-object representation); empty: every
-    /// environment has the training scenario's count. The fly slots
-    /// (`obs.max_flies`) default to the largest count.
+    /// Fly counts of the training episodes, so that one model learns a
+    /// whole range (SPEC section 5's variable-object representation): each
+    /// distinct count gets an equal share of the environment steps (every
+    /// reset takes the count with the fewest steps so far; `envs` must be at
+    /// least the number of counts); empty: every episode has the training
+    /// scenario's count. The fly slots (`obs.max_flies`) default to the
+    /// largest count.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub fly_mix: Vec<usize>,
     /// Reward scheme and weights (`[reward] scheme = "hungarian"`, the
@@ -117,7 +119,7 @@ pub struct MappoConfig {
 impl Default for MappoConfig {
     fn default() -> Self {
         MappoConfig {
-            backend: Backend::Ndarray,
+            backend: Backend::Flex,
             learning_rate: 3e-4,
             clip: 0.2,
             gamma: 0.99,

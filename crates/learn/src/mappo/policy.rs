@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::algorithm::{forward_logits, log_softmax_into, sample};
 use super::model::{MappoModel, MappoNet, NetShape};
+use crate::common::folder::OtherRules;
 use crate::common::network::argmax;
 use crate::error::LearnError;
 
@@ -45,7 +46,18 @@ impl MappoModel {
         scenario: &Scenario,
         sampling: Sampling,
     ) -> Result<MappoPolicy, LearnError> {
-        self.spec.check(scenario)?;
+        self.policy_with(scenario, sampling, OtherRules::Refuse)
+    }
+
+    /// [`MappoModel::policy`], serving other rules if `other_rules` allows
+    /// it (see [`ModelSpec::check_with`](super::model::ModelSpec::check_with)).
+    pub fn policy_with(
+        &self,
+        scenario: &Scenario,
+        sampling: Sampling,
+        other_rules: OtherRules,
+    ) -> Result<MappoPolicy, LearnError> {
+        self.spec.check_with(scenario, other_rules)?;
         let observer = self.spec.observer(*scenario)?;
         let n = scenario.spiders();
         Ok(MappoPolicy {

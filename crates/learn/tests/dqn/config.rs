@@ -16,7 +16,7 @@ fn defaults_are_documented_values() {
     assert_eq!(c.envs, 16);
     assert!(c.double);
     assert_eq!(c.reward.scheme, Scheme::Hungarian);
-    assert_eq!(c.backend, Backend::Ndarray);
+    assert_eq!(c.backend, Backend::Flex);
 }
 
 #[test]
@@ -28,9 +28,9 @@ fn a_configuration_round_trips_through_toml() {
 
 #[test]
 fn partial_files_override_only_their_keys() {
-    let text = "backend = \"flex\"\ndouble = false\n[obs]\nparity = false\n[reward]\nscheme = \"closest\"\n";
+    let text = "backend = \"ndarray\"\ndouble = false\n[obs]\nparity = false\n[reward]\nscheme = \"closest\"\n";
     let c = ValidDqnConfig::from_toml(text).unwrap();
-    assert_eq!(c.backend, Backend::Flex);
+    assert_eq!(c.backend, Backend::Ndarray);
     assert!(!c.double);
     assert!(!c.obs.parity && c.obs.blocked);
     assert_eq!(c.reward.scheme, Scheme::Closest);

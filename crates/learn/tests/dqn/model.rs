@@ -15,9 +15,9 @@ fn temp_dir(name: &str) -> PathBuf {
 fn trained(max_flies: Option<usize>) -> DqnModel {
     let mut config = small_config(512).get().clone();
     config.obs.max_flies = max_flies;
-    let (model, _) =
-        dqn::train(&config.check().unwrap(), scenario(5, 2, 3), 8, &mut |_| {}).unwrap();
-    model
+    dqn::train(&config.check().unwrap(), scenario(5, 2, 3), 8, &mut |_| {})
+        .unwrap()
+        .last
 }
 
 #[test]
@@ -66,7 +66,10 @@ fn missing_files_are_errors_naming_the_path() {
 #[test]
 fn a_model_refuses_scenarios_it_cannot_serve() {
     let model = trained(Some(5));
-    support::assert_serves_only_what_it_can(|s| model.policy(s).map(drop), "Q-network");
+    support::assert_serves_only_what_it_can(
+        |s, other| model.policy_with(s, other).map(drop),
+        "Q-network",
+    );
 }
 
 #[test]
@@ -76,4 +79,26 @@ fn policies_can_move_between_threads_and_models_be_shared() {
     send::<DqnPolicy>();
     send::<DqnModel>();
     sync::<DqnModel>();
+}
+
+#[test]
+fn a_model_of_other_versions_or_inconsistent_slots_is_refused() {
+    let dir = temp_dir("edited");
+    trained(Some(5)).save(&dir).unwrap();
+    let load = |dir: &std::path::Path| DqnModel::load(dir).map(drop);
+    let learn = format!("learn = {}", pursuit_learn::Versions::CURRENT.learn);
+    support::assert_edited_description_is_refused(
+        &dir,
+        load,
+        |text| text.replace(&learn, "learn = 0"),
+        "versions",
+    );
+    // The top-level count comes first in the file, `[config.obs]`'s later.
+    support::assert_edited_description_is_refused(
+        &dir,
+        load,
+        |text| text.replacen("max_flies = 5", "max_flies = 4", 1),
+        "disagrees",
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -3,8 +3,8 @@
 
 use pursuit_env::{Action, Policy, SimRng, State};
 use pursuit_heuristics::Heuristic;
-use pursuit_learn::CurvePoint;
 use pursuit_learn::dqn::{self, DqnConfig};
+use pursuit_learn::{CurvePoint, Training};
 use rand::SeedableRng;
 
 use super::support::{self, mean_length};
@@ -13,7 +13,9 @@ use super::{scenario, small_config};
 #[test]
 fn a_short_run_beats_the_random_policy_on_one_spider_and_one_fly() {
     let scenario = scenario(3, 1, 1);
-    let (model, curve) = dqn::train(&small_config(6144), scenario, 1, &mut |_| {}).unwrap();
+    let Training {
+        last: model, curve, ..
+    } = dqn::train(&small_config(6144), scenario, 1, &mut |_| {}).unwrap();
     assert_eq!(curve.len(), 24);
     let mut learned = model.policy(&scenario).unwrap();
     let learned = mean_length(&scenario, &mut learned, 200);
@@ -34,7 +36,10 @@ fn strip(curve: &[CurvePoint]) -> Vec<CurvePoint> {
 fn the_same_seed_gives_the_same_curve_and_model() {
     let scenario = scenario(5, 2, 2);
     let config = small_config(1024);
-    let run = |seed| dqn::train(&config, scenario, seed, &mut |_| {}).unwrap();
+    let run = |seed| {
+        let t = dqn::train(&config, scenario, seed, &mut |_| {}).unwrap();
+        (t.last, t.curve)
+    };
     let ((a, curve_a), (b, curve_b), (_, curve_c)) = (run(3), run(3), run(4));
     assert_eq!(strip(&curve_a), strip(&curve_b));
     assert_ne!(strip(&curve_a), strip(&curve_c));
@@ -55,7 +60,8 @@ fn the_same_seed_gives_the_same_curve_and_model() {
 fn curve_points_follow_the_schedule() {
     let mut seen = Vec::new();
     let config = small_config(1000);
-    let (_, curve) = dqn::train(&config, scenario(4, 1, 2), 0, &mut |p| seen.push(*p)).unwrap();
+    let Training { curve, .. } =
+        dqn::train(&config, scenario(4, 1, 2), 0, &mut |p| seen.push(*p)).unwrap();
     assert_eq!(seen, curve);
     // Points every 256 steps and at the end (1000 rounded up to 1000, a
     // multiple of 8 environments).
@@ -85,7 +91,9 @@ fn plain_dqn_and_the_raw_observation_train_too() {
     .check()
     .unwrap();
     let scenario = scenario(5, 3, 2);
-    let (model, curve) = dqn::train(&config, scenario, 2, &mut |_| {}).unwrap();
+    let Training {
+        last: model, curve, ..
+    } = dqn::train(&config, scenario, 2, &mut |_| {}).unwrap();
     assert!(model.shape.slots.is_none());
     assert!(curve.iter().all(|p| p.policy_loss.is_finite()));
     let mut policy = model.policy(&scenario).unwrap();
@@ -100,6 +108,15 @@ fn early_stopping_ends_a_run_whose_reward_stopped_improving() {
     }
     .check()
     .unwrap();
-    let (_, curve) = dqn::train(&config, scenario(3, 1, 1), 5, &mut |_| {}).unwrap();
-    support::assert_stopped_early(&curve, 1024, 200_000);
+    let training = dqn::train(&config, scenario(3, 1, 1), 5, &mut |_| {}).unwrap();
+    let best = support::assert_stopped_early(&training.curve, 1024, 200_000);
+    // The best model is kept: the networks of the best update, not the
+    // last, which trained `patience` steps past it.
+    assert_eq!(training.best_step, best);
+    let dir = support::temp_dir("dqn", "best-and-last");
+    training.best.save(dir.join("best")).unwrap();
+    training.last.save(dir.join("last")).unwrap();
+    let weights = |name: &str| std::fs::read(dir.join(name).join("model.bpk")).unwrap();
+    assert_ne!(weights("best"), weights("last"));
+    std::fs::remove_dir_all(&dir).unwrap();
 }

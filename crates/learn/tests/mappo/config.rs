@@ -17,7 +17,7 @@ fn defaults_are_the_papers() {
     assert_eq!(c.total_steps, 1_000_000);
     assert_eq!(c.patience, 100_000);
     assert_eq!(c.reward.scheme, Scheme::Hungarian);
-    assert_eq!(c.backend, Backend::Ndarray);
+    assert_eq!(c.backend, Backend::Flex);
 }
 
 #[test]
@@ -29,9 +29,9 @@ fn a_configuration_round_trips_through_toml() {
 
 #[test]
 fn partial_files_override_only_their_keys() {
-    let text = "backend = \"flex\"\nactors = \"shared\"\n[obs]\nparity = false\n[reward]\nscheme = \"closest\"\n";
+    let text = "backend = \"ndarray\"\nactors = \"shared\"\n[obs]\nparity = false\n[reward]\nscheme = \"closest\"\n";
     let c = ValidMappoConfig::from_toml(text).unwrap();
-    assert_eq!(c.backend, Backend::Flex);
+    assert_eq!(c.backend, Backend::Ndarray);
     assert_eq!(c.actors, ActorSharing::Shared);
     assert!(!c.obs.parity && c.obs.blocked);
     assert_eq!(c.reward.scheme, Scheme::Closest);

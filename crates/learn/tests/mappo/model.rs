@@ -16,9 +16,9 @@ fn trained(max_flies: Option<usize>) -> MappoModel {
     let mut config = small_config(256).get().clone();
     config.obs.max_flies = max_flies;
     config.activation = Activation::Tanh;
-    let (model, _) =
-        mappo::train(&config.check().unwrap(), scenario(5, 2, 3), 8, &mut |_| {}).unwrap();
-    model
+    mappo::train(&config.check().unwrap(), scenario(5, 2, 3), 8, &mut |_| {})
+        .unwrap()
+        .last
 }
 
 #[test]
@@ -71,7 +71,7 @@ fn missing_files_are_errors_naming_the_path() {
 fn a_model_refuses_scenarios_it_cannot_serve() {
     let model = trained(Some(5));
     support::assert_serves_only_what_it_can(
-        |s| model.policy(s, Sampling::Greedy).map(drop),
+        |s, other| model.policy_with(s, Sampling::Greedy, other).map(drop),
         "actor input",
     );
 }
@@ -85,4 +85,26 @@ fn policies_can_move_between_threads_and_models_be_shared() {
     // The experiment runner's `Method` is `Send + Sync` and holds a model.
     sync::<MappoModel>();
     let _ = MappoConfig::default();
+}
+
+#[test]
+fn a_model_of_other_versions_or_inconsistent_slots_is_refused() {
+    let dir = temp_dir("edited");
+    trained(Some(5)).save(&dir).unwrap();
+    let load = |dir: &std::path::Path| MappoModel::load(dir).map(drop);
+    let learn = format!("learn = {}", pursuit_learn::Versions::CURRENT.learn);
+    support::assert_edited_description_is_refused(
+        &dir,
+        load,
+        |text| text.replace(&learn, "learn = 0"),
+        "versions",
+    );
+    // The top-level count comes first in the file, `[config.obs]`'s later.
+    support::assert_edited_description_is_refused(
+        &dir,
+        load,
+        |text| text.replacen("max_flies = 5", "max_flies = 4", 1),
+        "disagrees",
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }

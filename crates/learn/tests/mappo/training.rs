@@ -4,31 +4,49 @@
 use pursuit_env::Policy;
 use pursuit_heuristics::Heuristic;
 use pursuit_learn::mappo::{self, ActorSharing, Credit, MappoConfig, Sampling};
+use pursuit_learn::{Backend, Training};
 
 use super::support::{self, mean_length};
 use super::{scenario, small_config};
 
+/// Both backends learn: flex (the default) and the deprecated ndarray,
+/// which stays selectable.
 #[test]
 fn a_short_run_beats_the_random_policy_on_one_spider_and_one_fly() {
     let scenario = scenario(3, 1, 1);
-    let (model, curve) = mappo::train(&small_config(8192), scenario, 1, &mut |_| {}).unwrap();
-    assert_eq!(curve.len(), 32);
-    let mut learned = model.policy(&scenario, Sampling::Greedy).unwrap();
-    let learned = mean_length(&scenario, &mut learned, 200);
     let random = mean_length(&scenario, Heuristic::Random.policy().as_mut(), 200);
-    // Random walks take about 15 steps here; the parity bit lets the
-    // learner catch the fly in about 2.
-    assert!(
-        learned < random / 3.0,
-        "learned {learned:.2} vs random {random:.2}"
-    );
+    for backend in Backend::ALL {
+        let config = MappoConfig {
+            backend,
+            ..small_config(8192).get().clone()
+        }
+        .check()
+        .unwrap();
+        let Training {
+            last: model, curve, ..
+        } = mappo::train(&config, scenario, 1, &mut |_| {}).unwrap();
+        assert_eq!(curve.len(), 32);
+        assert_eq!(model.spec.config.backend, backend);
+        let mut learned = model.policy(&scenario, Sampling::Greedy).unwrap();
+        let learned = mean_length(&scenario, &mut learned, 200);
+        // Random walks take about 15 steps here; the parity bit lets the
+        // learner catch the fly in about 2.
+        assert!(
+            learned < random / 3.0,
+            "{}: learned {learned:.2} vs random {random:.2}",
+            backend.name()
+        );
+    }
 }
 
 #[test]
 fn the_same_seed_gives_the_same_curve_and_model() {
     let scenario = scenario(5, 2, 2);
     let config = small_config(768);
-    let run = |seed| mappo::train(&config, scenario, seed, &mut |_| {}).unwrap();
+    let run = |seed| {
+        let t = mappo::train(&config, scenario, seed, &mut |_| {}).unwrap();
+        (t.last, t.curve)
+    };
     let ((a, curve_a), (b, curve_b), (_, curve_c)) = (run(3), run(3), run(4));
     let strip = |curve: &[pursuit_learn::CurvePoint]| -> Vec<_> {
         curve.iter().map(|p| p.without_timing()).collect()
@@ -54,7 +72,7 @@ fn rng(seed: u64) -> pursuit_env::SimRng {
 #[test]
 fn the_progress_callback_sees_every_point() {
     let mut seen = Vec::new();
-    let (_, curve) = mappo::train(&small_config(512), scenario(4, 1, 2), 0, &mut |p| {
+    let Training { curve, .. } = mappo::train(&small_config(512), scenario(4, 1, 2), 0, &mut |p| {
         seen.push(*p)
     })
     .unwrap();
@@ -76,7 +94,9 @@ fn a_shared_actor_with_team_credit_trains_and_acts() {
     .check()
     .unwrap();
     let scenario = scenario(5, 3, 2);
-    let (model, curve) = mappo::train(&config, scenario, 2, &mut |_| {}).unwrap();
+    let Training {
+        last: model, curve, ..
+    } = mappo::train(&config, scenario, 2, &mut |_| {}).unwrap();
     assert_eq!(model.shape.actor.groups, 1);
     assert_eq!(model.shape.values(), 1);
     assert!(
@@ -98,8 +118,17 @@ fn early_stopping_ends_a_run_whose_reward_stopped_improving() {
     }
     .check()
     .unwrap();
-    let (_, curve) = mappo::train(&config, scenario(3, 1, 1), 5, &mut |_| {}).unwrap();
-    support::assert_stopped_early(&curve, 1024, 200_000);
+    let training = mappo::train(&config, scenario(3, 1, 1), 5, &mut |_| {}).unwrap();
+    let best = support::assert_stopped_early(&training.curve, 1024, 200_000);
+    // The best model is kept: the networks of the best update, not the
+    // last, which trained `patience` steps past it.
+    assert_eq!(training.best_step, best);
+    let dir = support::temp_dir("mappo", "best-and-last");
+    training.best.save(dir.join("best")).unwrap();
+    training.last.save(dir.join("last")).unwrap();
+    let weights = |name: &str| std::fs::read(dir.join(name).join("model.bpk")).unwrap();
+    assert_ne!(weights("best"), weights("last"));
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -111,7 +140,9 @@ fn a_fly_mix_trains_one_model_for_every_count() {
     .check()
     .unwrap();
     // The training scenario names the spiders; the mix names the flies.
-    let (model, curve) = mappo::train(&config, scenario(4, 1, 3), 1, &mut |_| {}).unwrap();
+    let Training {
+        last: model, curve, ..
+    } = mappo::train(&config, scenario(4, 1, 3), 1, &mut |_| {}).unwrap();
     assert_eq!(model.spec.max_flies, 3);
     assert!(curve.last().unwrap().episodes > 0);
     for flies in 1..=3 {

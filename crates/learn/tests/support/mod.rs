@@ -4,8 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use pursuit_env::{Action, Env, Policy, Rules, Scenario, SimRng, State, Status};
-use pursuit_learn::{CurvePoint, LearnError};
+use pursuit_env::{Action, Env, Policy, Preset, Rules, Scenario, SimRng, State, Status};
+use pursuit_learn::{CurvePoint, LearnError, OtherRules};
 use rand::SeedableRng;
 
 /// `spiders × flies` under the `paper` rules on a `side × side` grid.
@@ -61,8 +61,9 @@ pub fn mean_length(scenario: &Scenario, policy: &mut dyn Policy, episodes: u64) 
 }
 
 /// Asserts that a run with `patience` stopped before `budget`, exactly
-/// `patience` steps after its best mean episode reward.
-pub fn assert_stopped_early(curve: &[CurvePoint], patience: u64, budget: u64) {
+/// `patience` steps after its best mean episode reward; returns the step of
+/// that best (the first of equal means).
+pub fn assert_stopped_early(curve: &[CurvePoint], patience: u64, budget: u64) -> u64 {
     let last = curve.last().unwrap().steps;
     assert!(last < budget, "ran to the budget");
     let best = curve
@@ -72,6 +73,7 @@ pub fn assert_stopped_early(curve: &[CurvePoint], patience: u64, budget: u64) {
             if r > best.0 { (r, s) } else { best }
         });
     assert_eq!(last - best.1, patience);
+    best.1
 }
 
 /// Asserts that loading from `dir` names the missing file: first the
@@ -97,13 +99,14 @@ pub fn assert_missing_files_are_named(
 /// Asserts what a model trained on 2 spiders × 3 flies on 5 × 5 with
 /// `max_flies = 5` serves (`serve` makes its policy): not another spider
 /// count (the message names `per_spider`), more flies than its slots,
-/// another grid or another action set; but fewer flies, up to its slots,
-/// and other rules.
+/// another grid or another action set, even when other rules are allowed;
+/// fewer flies, up to its slots, and another reset margin; other dynamics
+/// (collisions, captures, fly moves, step limit) only when allowed.
 pub fn assert_serves_only_what_it_can(
-    serve: impl Fn(&Scenario) -> Result<(), LearnError>,
+    serve: impl Fn(&Scenario, OtherRules) -> Result<(), LearnError>,
     per_spider: &str,
 ) {
-    let refuse = |s: Scenario, needle: &str| match serve(&s) {
+    let refuse = |s: Scenario, needle: &str| match serve(&s, OtherRules::Allow) {
         Err(e @ LearnError::Incompatible { .. }) => {
             assert!(e.to_string().contains(needle), "{e}")
         }
@@ -117,9 +120,81 @@ pub fn assert_serves_only_what_it_can(
     stay.stay = true;
     refuse(Scenario::new(stay, 2, 3).unwrap(), "actions");
     for flies in [1, 3, 5] {
-        assert!(serve(&scenario(5, 2, flies)).is_ok(), "{flies} flies");
+        assert!(
+            serve(&scenario(5, 2, flies), OtherRules::Refuse).is_ok(),
+            "{flies} flies"
+        );
     }
-    let mut longer = *scenario(5, 2, 3).rules();
-    longer.max_steps = 900;
-    assert!(serve(&Scenario::new(longer, 2, 3).unwrap()).is_ok());
+    let trained = *scenario(5, 2, 3).rules();
+    let margin = Rules {
+        reset_margin: 1,
+        ..trained
+    };
+    assert!(serve(&Scenario::new(margin, 2, 3).unwrap(), OtherRules::Refuse).is_ok());
+    let others = [
+        (
+            "max_steps",
+            Rules {
+                max_steps: 900,
+                ..trained
+            },
+        ),
+        (
+            "spider_collisions",
+            Rules {
+                spider_collisions: false,
+                ..trained
+            },
+        ),
+        (
+            "capture_on_fly_landing",
+            Rules {
+                capture_on_fly_landing: true,
+                ..trained
+            },
+        ),
+        ("fly_moves", Preset::MaGym.rules()),
+    ];
+    for (key, rules) in others {
+        let rules = Rules {
+            width: 5,
+            height: 5,
+            stay: false,
+            ..rules
+        };
+        let other = Scenario::new(rules, 2, 3).unwrap();
+        match serve(&other, OtherRules::Refuse) {
+            Err(e @ LearnError::OtherRules { .. }) => {
+                let message = e.to_string();
+                assert!(
+                    message.contains(key) && message.contains("allow"),
+                    "{message}"
+                );
+            }
+            Err(e) => panic!("unexpected error {e}"),
+            Ok(()) => panic!("served {key} silently"),
+        }
+        assert!(serve(&other, OtherRules::Allow).is_ok(), "{key} allowed");
+    }
+}
+
+/// Asserts that a saved model whose `model.toml` was edited (`edit` maps
+/// its text) fails to load (`load`) with an error containing `needle`.
+pub fn assert_edited_description_is_refused(
+    dir: &Path,
+    load: impl Fn(&Path) -> Result<(), LearnError>,
+    edit: impl Fn(&str) -> String,
+    needle: &str,
+) {
+    assert!(load(dir).is_ok(), "the unedited model loads");
+    let path = dir.join("model.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let edited = edit(&text);
+    assert_ne!(edited, text, "the edit changed nothing");
+    std::fs::write(&path, edited).unwrap();
+    match load(dir) {
+        Err(e) => assert!(e.to_string().contains(needle), "{e}"),
+        Ok(()) => panic!("loaded an edited model"),
+    }
+    std::fs::write(&path, text).unwrap();
 }
