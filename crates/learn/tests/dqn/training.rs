@@ -86,18 +86,26 @@ fn plain_dqn_and_the_raw_observation_train_too() {
     let config = DqnConfig {
         double: false,
         fly_encoder: 0,
-        ..small_config(512).get().clone()
+        ..small_config(8192).get().clone()
     }
     .check()
     .unwrap();
     let scenario = scenario(5, 3, 2);
     let Training {
-        last: model, curve, ..
+        best: model, curve, ..
     } = dqn::train(&config, scenario, 2, &mut |_| {}).unwrap();
     assert!(model.shape.slots.is_none());
     assert!(curve.iter().all(|p| p.policy_loss.is_finite()));
     let mut policy = model.policy(&scenario).unwrap();
-    assert!(mean_length(&scenario, &mut policy, 3) > 0.0);
+    let learned = mean_length(&scenario, &mut policy, 200);
+    let random = mean_length(&scenario, Heuristic::Random.policy().as_mut(), 200);
+    // Random walks take about 25 steps here (standard error of the
+    // 200-episode mean about 2); this run's policy takes about 7.6, so
+    // half of random leaves a margin of several standard errors each way.
+    assert!(
+        learned < random / 2.0,
+        "learned {learned:.2} vs random {random:.2}"
+    );
 }
 
 #[test]

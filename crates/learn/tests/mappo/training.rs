@@ -89,13 +89,13 @@ fn a_shared_actor_with_team_credit_trains_and_acts() {
     let config = MappoConfig {
         actors: ActorSharing::Shared,
         credit: Credit::Team,
-        ..small_config(512).get().clone()
+        ..small_config(8192).get().clone()
     }
     .check()
     .unwrap();
-    let scenario = scenario(5, 3, 2);
+    let scenario = scenario(4, 2, 1);
     let Training {
-        last: model, curve, ..
+        best: model, curve, ..
     } = mappo::train(&config, scenario, 2, &mut |_| {}).unwrap();
     assert_eq!(model.shape.actor.groups, 1);
     assert_eq!(model.shape.values(), 1);
@@ -105,7 +105,16 @@ fn a_shared_actor_with_team_credit_trains_and_acts() {
             .all(|p| p.policy_loss.is_finite() && p.value_loss.is_finite())
     );
     let mut policy = model.policy(&scenario, Sampling::Greedy).unwrap();
-    assert!(mean_length(&scenario, &mut policy, 3) > 0.0);
+    let learned = mean_length(&scenario, &mut policy, 200);
+    let random = mean_length(&scenario, Heuristic::Random.policy().as_mut(), 200);
+    // Random walks take about 15 steps here (the mean of 200 episodes has a
+    // standard error of about 1); this run's greedy policy takes about 2.6.
+    // A third of random is many standard errors from both, so the test
+    // fails for a learner that does not learn, not for a changed seed.
+    assert!(
+        learned < random / 3.0,
+        "learned {learned:.2} vs random {random:.2}"
+    );
 }
 
 #[test]
