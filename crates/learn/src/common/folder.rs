@@ -27,8 +27,8 @@ pub const FORMAT: u32 = 2;
 pub const LEARN_VERSION: u32 = 2;
 
 /// The semantic versions a model was made under: the environment's, the
-/// reward's and the learners'. A model of other versions is refused (see
-/// [`ModelSpec::read`]), and training folders are keyed on them, so that
+/// reward's and the learners'. A model of other versions is refused when
+/// loaded ([`LearnError::Version`]), and training folders are keyed on them, so that
 /// changed code never serves or reuses a stale model.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -33,8 +33,9 @@ use crate::error::LearnError;
 /// differs between two runs.
 ///
 /// Training stops after `total_steps` environment steps, or earlier by
-/// SPEC section 6's rule (see [`EarlyStopping`]); the step count is rounded
-/// up to whole updates.
+/// SPEC section 6's rule (see
+/// [`EarlyStopping`](crate::common::curve::EarlyStopping)); the step count
+/// is rounded up to whole updates.
 pub fn train(
     config: &ValidMappoConfig,
     scenario: Scenario,
