@@ -91,20 +91,5 @@ fn policies_can_move_between_threads_and_models_be_shared() {
 fn a_model_of_other_versions_or_inconsistent_slots_is_refused() {
     let dir = temp_dir("edited");
     trained(Some(5)).save(&dir).unwrap();
-    let load = |dir: &std::path::Path| MappoModel::load(dir).map(drop);
-    let learn = format!("learn = {}", pursuit_learn::Versions::CURRENT.learn);
-    support::assert_edited_description_is_refused(
-        &dir,
-        load,
-        |text| text.replace(&learn, "learn = 0"),
-        "versions",
-    );
-    // The top-level count comes first in the file, `[config.obs]`'s later.
-    support::assert_edited_description_is_refused(
-        &dir,
-        load,
-        |text| text.replacen("max_flies = 5", "max_flies = 4", 1),
-        "disagrees",
-    );
-    std::fs::remove_dir_all(&dir).unwrap();
+    support::assert_edited_descriptions_are_refused(&dir, |dir| MappoModel::load(dir).map(drop));
 }

@@ -178,9 +178,33 @@ pub fn assert_serves_only_what_it_can(
     }
 }
 
+/// Asserts that the model saved in `dir` (with `max_flies = 5`) fails to
+/// load (`load`) once its description claims other semantic versions, or
+/// top-level fly slots that disagree with its configuration's; removes `dir`.
+pub fn assert_edited_descriptions_are_refused(
+    dir: &Path,
+    load: impl Fn(&Path) -> Result<(), LearnError>,
+) {
+    let learn = format!("learn = {}", pursuit_learn::Versions::CURRENT.learn);
+    assert_edited_description_is_refused(
+        dir,
+        &load,
+        |t| t.replace(&learn, "learn = 0"),
+        "versions",
+    );
+    // The top-level count comes first in the file, `[config.obs]`'s later.
+    assert_edited_description_is_refused(
+        dir,
+        &load,
+        |text| text.replacen("max_flies = 5", "max_flies = 4", 1),
+        "disagrees",
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
 /// Asserts that a saved model whose `model.toml` was edited (`edit` maps
 /// its text) fails to load (`load`) with an error containing `needle`.
-pub fn assert_edited_description_is_refused(
+fn assert_edited_description_is_refused(
     dir: &Path,
     load: impl Fn(&Path) -> Result<(), LearnError>,
     edit: impl Fn(&str) -> String,
