@@ -20,7 +20,7 @@ pub fn method(
     } else {
         Sampling::Greedy
     };
-    method_by_name(name, params, models, sampling)
+    method_by_name(name, params, models, sampling, pursuit_learn::OtherRules::Refuse)
         .context("--method (learned methods take their models from --model PATH)")
 }
 

@@ -9,6 +9,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pursuit_env::Scenario;
 use pursuit_experiments::{CellResult, EvalPlan, MethodParams, evaluate_cells, method_by_name};
+use pursuit_learn::OtherRules;
 use pursuit_learn::mappo::Sampling;
 use pursuit_reward::{RewardConfig, Scheme};
 use pursuit_rollout::{BasePolicy, Horizon, RolloutConfig, Search};
@@ -54,6 +55,11 @@ pub struct EvalArgs {
     /// the most probable one.
     #[arg(long)]
     stochastic: bool,
+    /// Let learned models serve rules they were not trained for (other
+    /// collision, capture or fly-move rules, or another step limit); without
+    /// it such a cell is an error.
+    #[arg(long)]
+    allow_other_rules: bool,
     /// Print one JSON object per evaluated cell, one per line.
     #[arg(long)]
     json: bool,
@@ -111,7 +117,14 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let methods = args
         .method
         .split(',')
-        .map(|name| method_by_name(name.trim(), &params, &args.model, sampling))
+        .map(|name| {
+            let other_rules = if args.allow_other_rules {
+                OtherRules::Allow
+            } else {
+                OtherRules::Refuse
+            };
+            method_by_name(name.trim(), &params, &args.model, sampling, other_rules)
+        })
         .collect::<Result<Vec<_>, _>>()
         .context("--method (learned methods take their models from --model PATH)")?;
     let mut scenarios = Vec::new();

@@ -58,6 +58,6 @@ pub use seeds::{
 };
 pub use stats::{Estimate, Z95, holm, normal_p, one_sample_p, welch_p};
 pub use training::{
-    CURVE_FILE, LearnerConfig, MODEL_DIR, TRAIN_FILE, TrainError, TrainProgress, TrainSpec,
-    Trained, read_curve, train_cell, write_curve,
+    CURVE_FILE, LAST_DIR, LearnerConfig, MODEL_DIR, TRAIN_FILE, TrainError, TrainProgress,
+    TrainSpec, Trained, read_curve, train_cell, write_curve,
 };

@@ -127,12 +127,14 @@ pub fn builtin(name: &str, params: &MethodParams) -> Result<Box<dyn Method>, Met
 
 /// A method by name as `cargo xtask eval --method` and the Python binding
 /// take it: a learned one (`mappo`, `dqn`) served by the model folders under
-/// `models` (see [`LearnedMethod::load`]), else a [`builtin`].
+/// `models` (see [`LearnedMethod::load`]; `other_rules` says whether they may
+/// serve rules they were not trained under), else a [`builtin`].
 pub fn method_by_name(
     name: &str,
     params: &MethodParams,
     models: &[PathBuf],
     sampling: Sampling,
+    other_rules: pursuit_learn::OtherRules,
 ) -> Result<Box<dyn Method>, MethodError> {
     if let Some(learner) = Learner::from_name(name) {
         if models.is_empty() {
@@ -142,9 +144,9 @@ pub fn method_by_name(
                  folders"
             )));
         }
-        return Ok(Box::new(LearnedMethod::load(
-            name, learner, models, sampling,
-        )?));
+        return Ok(Box::new(
+            LearnedMethod::load(name, learner, models, sampling)?.with_other_rules(other_rules),
+        ));
     }
     builtin(name, params)
 }

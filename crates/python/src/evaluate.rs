@@ -7,6 +7,7 @@ use std::sync::Mutex;
 
 use pursuit_env::{Action, Policy, Rules, Scenario, SimRng};
 use pursuit_experiments::{EvalPlan, MethodParams, evaluate_cells, method_by_name};
+use pursuit_learn::OtherRules;
 use pursuit_learn::mappo::Sampling;
 use pursuit_reward::RewardConfig;
 use pyo3::prelude::*;
@@ -52,7 +53,7 @@ pub fn evaluate(
         serde_json::from_str(reward_json).map_err(|e| value_err(format!("reward options: {e}")))?;
     let methods = methods
         .iter()
-        .map(|name| method_by_name(name, &params, &models, sampling(stochastic)))
+        .map(|name| method_by_name(name, &params, &models, sampling(stochastic), OtherRules::Refuse))
         .collect::<Result<Vec<_>, _>>()
         .map_err(value_err)?;
     let mut scenarios = Vec::new();
@@ -118,7 +119,7 @@ impl PyPolicy {
     ) -> PyResult<PyPolicy> {
         let params = params(params_json)?;
         let method =
-            method_by_name(name, &params, &models, sampling(stochastic)).map_err(value_err)?;
+            method_by_name(name, &params, &models, sampling(stochastic), OtherRules::Refuse).map_err(value_err)?;
         let scenario = *world.world.scenario();
         let mut policy = method.policy(&scenario).map_err(value_err)?;
         policy.reset(&scenario);

@@ -8,6 +8,14 @@
 //! per-spider observations are written in the [`Layout`] the caller asks
 //! for: agent-major (`[N, E, len]`, a bank with one network per spider) or
 //! environment-major (`[E, N, len]`, what Python users expect).
+//!
+//! Under a fly mix, every count gets an equal share of the environment
+//! steps: each reset gives the copy the count with the fewest steps so far
+//! (ties: the count fewest other copies are running, then the first in the
+//! mix). The choice depends only on the steps taken and is made one copy
+//! after another, so it is as deterministic as the rest; the shares differ
+//! from equal by at most the steps of the episodes under way
+//! (`E · max_steps`), whatever the episode lengths.
 
 use pursuit_env::{Action, EnvError, ObsConfig, Observer, Scenario, Status, splitmix64};
 use pursuit_reward::RewardConfig;
@@ -94,16 +102,32 @@ pub fn episode_seed(seed: u64, env: usize, episode: u64) -> u64 {
 #[derive(Clone, Debug)]
 struct Copy {
     world: World,
+    /// Index of the fly count of its episode in the mix.
+    count: usize,
     episodes: u64,
     over: bool,
 }
 
-/// `E` environments of one scenario (optionally with a fly count per copy);
+/// One fly count of the mix and its share so far.
+#[derive(Clone, Copy, Debug)]
+struct MixCount {
+    scenario: Scenario,
+    /// Environment steps taken with this count.
+    steps: u64,
+    /// Copies running an episode with this count.
+    running: usize,
+}
+
+/// `E` environments of one scenario (optionally with a mix of fly counts);
 /// see the module documentation.
 #[derive(Clone, Debug)]
 pub struct VecEnv {
     scenario: Scenario,
     observer: Observer,
+    /// The per-copy observation switches (fly slots fixed to the largest count).
+    obs: ObsConfig,
+    reward: RewardConfig,
+    mix: Vec<MixCount>,
     copies: Vec<Copy>,
     seed: u64,
 }
@@ -120,11 +144,12 @@ impl VecEnv {
         VecEnv::with_fly_counts(scenario, &[], obs, reward, envs, seed)
     }
 
-    /// `envs` copies of `scenario` where copy `e` has `fly_counts[e % len]`
-    /// flies (all of them `scenario`'s count when `fly_counts` is empty),
-    /// so that one learner trains on a mix of fly counts. The observation's
-    /// fly slots (`obs.max_flies`, else `scenario`'s count) must hold the
-    /// largest count.
+    /// `envs` copies of `scenario` whose episodes draw their fly counts
+    /// from `fly_counts` (all of them `scenario`'s count when `fly_counts` is
+    /// empty) so that every count gets an equal share of the steps (see the
+    /// module documentation), and one learner trains on a mix of fly
+    /// counts. The observation's fly slots (`obs.max_flies`, else
+    /// `scenario`'s count) must hold the largest count.
     pub fn with_fly_counts(
         scenario: Scenario,
         fly_counts: &[usize],
@@ -138,25 +163,63 @@ impl VecEnv {
             max_flies: Some(observer.max_flies()),
             ..obs
         };
-        let mut copies = Vec::with_capacity(envs);
+        let counts = match fly_counts {
+            [] => &[scenario.flies()][..],
+            counts => counts,
+        };
+        let mut mix = Vec::with_capacity(counts.len());
+        for &flies in counts {
+            mix.push(MixCount {
+                scenario: Scenario::new(*scenario.rules(), scenario.spiders(), flies)?,
+                steps: 0,
+                running: 0,
+            });
+        }
+        let mut venv = VecEnv {
+            scenario,
+            observer,
+            obs,
+            reward,
+            mix,
+            copies: Vec::with_capacity(envs),
+            seed,
+        };
         for e in 0..envs {
-            let flies = match fly_counts {
-                [] => scenario.flies(),
-                counts => counts[e % counts.len()],
-            };
-            let copy = Scenario::new(*scenario.rules(), scenario.spiders(), flies)?;
-            copies.push(Copy {
-                world: World::new(copy, obs, reward, episode_seed(seed, e, 0))?,
+            let count = venv.next_count();
+            let world = World::new(
+                venv.mix[count].scenario,
+                obs,
+                reward,
+                episode_seed(seed, e, 0),
+            )?;
+            venv.copies.push(Copy {
+                world,
+                count,
                 episodes: 1,
                 over: false,
             });
         }
-        Ok(VecEnv {
-            scenario,
-            observer,
-            copies,
-            seed,
-        })
+        Ok(venv)
+    }
+
+    /// The fly count (index into the mix) of the next episode to start: the
+    /// one with the fewest steps, then the fewest copies running it, then
+    /// the first; counted as running from now on.
+    fn next_count(&mut self) -> usize {
+        let count = (0..self.mix.len())
+            .min_by_key(|&c| (self.mix[c].steps, self.mix[c].running, c))
+            .expect("a mix has at least one count");
+        self.mix[count].running += 1;
+        count
+    }
+
+    /// Environment steps taken so far with each fly count of the mix, as
+    /// `(flies, steps)` in the mix's order (one entry without a mix).
+    pub fn steps_per_fly_count(&self) -> Vec<(usize, u64)> {
+        self.mix
+            .iter()
+            .map(|m| (m.scenario.flies(), m.steps))
+            .collect()
     }
 
     /// The scenario.
@@ -313,6 +376,21 @@ impl VecEnv {
                 }),
         }
         self.record_ended(status, &mut last, finished);
+        for e in 0..self.copies.len() {
+            let count = self.copies[e].count;
+            self.mix[count].steps += 1;
+            if self.copies[e].over {
+                self.mix[count].running -= 1;
+                let next = self.next_count();
+                if next != count {
+                    // A world of the new count; the reset below draws its episode.
+                    let scenario = self.mix[next].scenario;
+                    self.copies[e].world = World::new(scenario, self.obs, self.reward, 0)
+                        .expect("every count of the mix made a world when the copies were built");
+                    self.copies[e].count = next;
+                }
+            }
+        }
         let seed = self.seed;
         let reset = |(e, copy): (usize, &mut Copy)| {
             if copy.over {

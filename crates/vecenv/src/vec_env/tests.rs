@@ -154,3 +154,65 @@ fn bad_batches_step_nothing() {
     assert!(err.contains("4 rewards"), "{err}");
     assert_eq!(venv.world(0).unwrap().state(), &before);
 }
+
+/// Steps `venv` `steps` times with uniformly random actions.
+fn drive(venv: &mut VecEnv, steps: usize) {
+    let (n, e) = (venv.scenario().spiders(), venv.len());
+    let mut rng = pursuit_env::SimRng::seed_from_u64(7);
+    let mut actions = vec![Action::Up; n * e];
+    let (mut rewards, mut status) = (vec![0.0; n * e], vec![Status::Running; e]);
+    let mut last = vec![0.0; n * e * venv.observer().local_len()];
+    let mut finished = Vec::new();
+    for _ in 0..steps {
+        for a in &mut actions {
+            *a = Action::ALL[rng.random_range(0..4)];
+        }
+        venv.step_local(&actions, &mut rewards, &mut status, &mut last, &mut finished)
+            .unwrap();
+    }
+}
+
+/// 16 copies and ten fly counts: the old rule (copy `e` has count `e % 10`)
+/// gave counts 1–6 two copies each and 7–10 one, 12.5% and 6.25% of the
+/// steps, and a count beyond the number of copies none at all.
+#[test]
+fn every_count_of_a_mix_gets_an_equal_share_of_the_steps() {
+    let rules = Rules {
+        max_steps: 20,
+        ..Rules::default()
+    };
+    let scenario = Scenario::new(rules, 1, 10).unwrap();
+    let mix: Vec<usize> = (1..=10).collect();
+    let obs = ObsConfig::default();
+    for (envs, per_env) in [(16, 5000), (4, 20_000)] {
+        let mut venv =
+            VecEnv::with_fly_counts(scenario, &mix, obs, RewardConfig::default(), envs, 3)
+                .unwrap();
+        drive(&mut venv, per_env);
+        let shares = venv.steps_per_fly_count();
+        let total: u64 = shares.iter().map(|(_, s)| s).sum();
+        assert_eq!(total, (envs * per_env) as u64);
+        assert_eq!(
+            shares.iter().map(|(f, _)| *f).collect::<Vec<_>>(),
+            mix,
+            "in the mix's order"
+        );
+        // A count is chosen only while it has the fewest steps, so no count
+        // leads the least-trained one by more than the episodes under way:
+        // `envs · max_steps` steps, here at most 0.4% of the run.
+        let bound = envs as u64 * u64::from(rules.max_steps);
+        let (least, most) = shares
+            .iter()
+            .fold((u64::MAX, 0), |(lo, hi), &(_, s)| (lo.min(s), hi.max(s)));
+        assert!(least > 0 && most - least <= bound, "{envs} copies: {shares:?}");
+    }
+}
+
+#[test]
+fn without_a_mix_every_copy_has_the_scenarios_count() {
+    let scenario = Scenario::new(Rules::default(), 2, 3).unwrap();
+    let obs = ObsConfig::default();
+    let mut venv = VecEnv::new(scenario, obs, RewardConfig::default(), 4, 1).unwrap();
+    drive(&mut venv, 100);
+    assert_eq!(venv.steps_per_fly_count(), [(3, 400)]);
+}
