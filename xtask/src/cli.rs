@@ -20,8 +20,14 @@ pub fn method(
     } else {
         Sampling::Greedy
     };
-    method_by_name(name, params, models, sampling, pursuit_learn::OtherRules::Refuse)
-        .context("--method (learned methods take their models from --model PATH)")
+    method_by_name(
+        name,
+        params,
+        models,
+        sampling,
+        pursuit_learn::OtherRules::Refuse,
+    )
+    .context("--method (learned methods take their models from --model PATH)")
 }
 
 /// Rules from a preset name or a TOML file (`pursuit_env::Rules::from_spec`).

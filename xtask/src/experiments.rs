@@ -9,8 +9,8 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pursuit_experiments::{
-    CellResult, Experiment, ExperimentConfig, Progress, TrainProgress, Trained, run, train_learned,
-    training_jobs, write_run,
+    CellResult, Checkpoint, Experiment, ExperimentConfig, Progress, TrainProgress, Trained, run,
+    train_learned, training_jobs, write_run,
 };
 use pursuit_learn::CurvePoint;
 
@@ -50,6 +50,18 @@ pub struct ExperimentsArgs {
     /// Training seeds of the learned methods, comma-separated.
     #[arg(long, value_delimiter = ',')]
     seeds: Option<Vec<u64>>,
+    /// Which model of each training to evaluate: `best` (by the
+    /// early-stopping criterion) or `last`.
+    #[arg(long, value_parser = checkpoint)]
+    checkpoint: Option<Checkpoint>,
+}
+
+fn checkpoint(text: &str) -> Result<Checkpoint, String> {
+    match text {
+        "best" => Ok(Checkpoint::Best),
+        "last" => Ok(Checkpoint::Last),
+        other => Err(format!("{other:?} is not a checkpoint: best or last")),
+    }
 }
 
 impl ExperimentsArgs {
@@ -84,6 +96,9 @@ impl ExperimentsArgs {
         }
         if let Some(seeds) = &self.seeds {
             config.training.seeds = seeds.clone();
+        }
+        if let Some(checkpoint) = self.checkpoint {
+            config.training.checkpoint = checkpoint;
         }
         Ok(config)
     }

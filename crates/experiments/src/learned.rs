@@ -109,12 +109,45 @@ impl LearnedModel {
     }
 }
 
+/// Which model of a training folder serves: the best by the early-stopping
+/// criterion (`model/`, the default) or the last (`last/`).
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum Checkpoint {
+    /// The networks at the best mean training reward.
+    #[default]
+    Best,
+    /// The networks at the end of the training.
+    Last,
+}
+
+impl Checkpoint {
+    /// The folder of this checkpoint inside a training folder.
+    pub fn dir(self) -> &'static str {
+        match self {
+            Checkpoint::Best => MODEL_DIR,
+            Checkpoint::Last => crate::training::LAST_DIR,
+        }
+    }
+}
+
 /// Every model folder for `learner` at or below `path`, sorted: `path` itself
 /// if it holds a `model.toml`; else, if `path/models/<name>` or
 /// `path/<name>` exists (a run folder, or a folder of learners), the model
 /// folders below that; else every model folder below `path`. Of a training
 /// folder (`train.toml`), only the best model (`model/`) is taken.
 pub fn model_folders(path: &Path, learner: Learner) -> Result<Vec<PathBuf>, MethodError> {
+    model_folders_at(path, learner, Checkpoint::Best)
+}
+
+/// [`model_folders`], taking `checkpoint` of every training folder.
+pub fn model_folders_at(
+    path: &Path,
+    learner: Learner,
+    checkpoint: Checkpoint,
+) -> Result<Vec<PathBuf>, MethodError> {
     if !path.exists() {
         return Err(MethodError::Other(format!(
             "model path {} does not exist (train one with `cargo xtask train`)",
@@ -129,7 +162,7 @@ pub fn model_folders(path: &Path, learner: Learner) -> Result<Vec<PathBuf>, Meth
     .find(|dir| !path.join(MODEL_MARKER).is_file() && dir.is_dir())
     .unwrap_or_else(|| path.to_owned());
     let mut found = Vec::new();
-    collect(&root, &mut found)
+    collect(&root, checkpoint, &mut found)
         .map_err(|e| MethodError::Other(format!("reading {}: {e}", root.display())))?;
     if found.is_empty() {
         return Err(MethodError::Other(format!(
@@ -141,12 +174,12 @@ pub fn model_folders(path: &Path, learner: Learner) -> Result<Vec<PathBuf>, Meth
     Ok(found)
 }
 
-fn collect(dir: &Path, found: &mut Vec<PathBuf>) -> std::io::Result<()> {
-    // A training folder holds the best model (`model/`, the one served)
-    // beside the last (`last/`, served only when named directly).
-    let best = dir.join(MODEL_DIR);
-    if dir.join(TRAIN_FILE).is_file() && best.join(MODEL_MARKER).is_file() {
-        found.push(best);
+fn collect(dir: &Path, checkpoint: Checkpoint, found: &mut Vec<PathBuf>) -> std::io::Result<()> {
+    // A training folder holds the best model (`model/`, served by default)
+    // beside the last (`last/`).
+    let chosen = dir.join(checkpoint.dir());
+    if dir.join(TRAIN_FILE).is_file() && chosen.join(MODEL_MARKER).is_file() {
+        found.push(chosen);
         return Ok(());
     }
     if dir.join(MODEL_MARKER).is_file() {
@@ -157,7 +190,7 @@ fn collect(dir: &Path, found: &mut Vec<PathBuf>) -> std::io::Result<()> {
         for entry in std::fs::read_dir(dir)? {
             let entry = entry?;
             if entry.file_type()?.is_dir() {
-                collect(&entry.path(), found)?;
+                collect(&entry.path(), checkpoint, found)?;
             }
         }
     }
@@ -183,10 +216,21 @@ impl LearnedMethod {
         paths: &[PathBuf],
         sampling: Sampling,
     ) -> Result<LearnedMethod, MethodError> {
+        LearnedMethod::load_at(name, learner, paths, sampling, Checkpoint::Best)
+    }
+
+    /// [`LearnedMethod::load`], serving `checkpoint` of every training folder.
+    pub fn load_at(
+        name: impl Into<String>,
+        learner: Learner,
+        paths: &[PathBuf],
+        sampling: Sampling,
+        checkpoint: Checkpoint,
+    ) -> Result<LearnedMethod, MethodError> {
         let name = name.into();
         let mut models = Vec::new();
         for path in paths {
-            for dir in model_folders(path, learner)? {
+            for dir in model_folders_at(path, learner, checkpoint)? {
                 let model = LearnedModel::load(learner, &dir).map_err(|e| {
                     MethodError::Other(format!("{name}: loading {}: {e}", dir.display()))
                 })?;

@@ -19,7 +19,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::config::{ConfigError, Experiment, MethodRun};
-use crate::learned::{LearnedMethod, Learner};
+use crate::learned::{Checkpoint, LearnedMethod, Learner};
 use crate::method::{Method, MethodError, MethodParams};
 use crate::training::{LearnerConfig, TrainError, TrainProgress, TrainSpec, Trained, train_cell};
 
@@ -53,6 +53,9 @@ pub struct TrainingConfig {
     pub models: Option<PathBuf>,
     /// Whether learned policies act greedily or sample.
     pub sampling: Sampling,
+    /// Which model of each training is evaluated: the best by the
+    /// early-stopping criterion (the default) or the last.
+    pub checkpoint: Checkpoint,
 }
 
 impl Default for TrainingConfig {
@@ -62,6 +65,7 @@ impl Default for TrainingConfig {
             seeds: vec![1, 2, 3, 4, 5],
             models: None,
             sampling: Sampling::Greedy,
+            checkpoint: Checkpoint::Best,
         }
     }
 }
@@ -212,11 +216,12 @@ pub fn train_learned(
             let learner = Learner::from_name(&name).expect("a learned method's name");
             let mut runs = Vec::new();
             for (seed, folder) in seed_folders(models, learner, &config.training.seeds)? {
-                let method = LearnedMethod::load(
+                let method = LearnedMethod::load_at(
                     &name,
                     learner,
                     std::slice::from_ref(&folder),
                     config.training.sampling,
+                    config.training.checkpoint,
                 )?;
                 for scenario in &experiment.scenarios {
                     method.policy(scenario)?;
@@ -278,7 +283,13 @@ pub fn train_learned(
                 let models = trainings
                     .iter()
                     .filter(|t| t.method == name && t.seed == seed)
-                    .map(|t| (t.dir.clone(), t.trained.model.clone()))
+                    .map(|t| {
+                        let model = match config.training.checkpoint {
+                            Checkpoint::Best => &t.trained.model,
+                            Checkpoint::Last => &t.trained.last,
+                        };
+                        (t.dir.clone(), model.clone())
+                    })
                     .collect();
                 let method = LearnedMethod::from_models(&name, models, config.training.sampling);
                 MethodRun::learned(Box::new(method), seed)

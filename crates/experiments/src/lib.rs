@@ -36,7 +36,9 @@ pub use eval::{
     CellResult, EpisodeResult, EvalPlan, StepView, Summary, episode_rngs, episode_seed, evaluate,
     evaluate_cells, run_episode, run_episode_observed,
 };
-pub use learned::{LearnedMethod, LearnedModel, Learner, model_folders};
+pub use learned::{
+    Checkpoint, LearnedMethod, LearnedModel, Learner, model_folders, model_folders_at,
+};
 pub use learners::{
     CellTraining, LEARNED, Layout, LearnersError, TrainingConfig, TrainingJob, cell_dir, seed_dir,
     train_learned, training_jobs,

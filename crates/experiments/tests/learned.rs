@@ -333,9 +333,36 @@ fn the_grid_trains_learned_methods_per_cell_and_resumes() {
     assert!(trainings.iter().all(|t| t.trained.reused));
     // Loading from the run folder instead of training serves the same cells.
     assert_eq!(
-        lengths(&run_with_models_from(config, &dir)),
+        lengths(&run_with_models_from(config.clone(), &dir)),
         lengths(&results)
     );
+    // `checkpoint = "last"` serves every training's `last/` model, trained or loaded.
+    let last = pursuit_experiments::ExperimentConfig {
+        methods: vec!["mappo".into()],
+        reference: "mappo".into(),
+        training: pursuit_experiments::TrainingConfig {
+            checkpoint: pursuit_experiments::Checkpoint::Last,
+            ..config.training.clone()
+        },
+        ..config.clone()
+    };
+    let mut reused = last.validate().unwrap();
+    pursuit_experiments::train_learned(&mut reused, &Count(Default::default())).unwrap();
+    let from_run =
+        lengths(&pursuit_experiments::run(&reused, &pursuit_experiments::Silent).unwrap());
+    let direct = pursuit_experiments::ExperimentConfig {
+        training: pursuit_experiments::TrainingConfig {
+            models: Some(dir.join("models/mappo/seed-1/2x1/last")),
+            ..last.training.clone()
+        },
+        spiders: vec![2],
+        ..last.clone()
+    };
+    let mut direct = direct.validate().unwrap();
+    pursuit_experiments::train_learned(&mut direct, &Count(Default::default())).unwrap();
+    let direct = lengths(&pursuit_experiments::run(&direct, &pursuit_experiments::Silent).unwrap());
+    assert_eq!(from_run[1..], direct[..], "2 × 1 played by its last model");
+    assert_eq!(lengths(&run_with_models_from(last, &dir)), from_run);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

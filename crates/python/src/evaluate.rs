@@ -53,7 +53,15 @@ pub fn evaluate(
         serde_json::from_str(reward_json).map_err(|e| value_err(format!("reward options: {e}")))?;
     let methods = methods
         .iter()
-        .map(|name| method_by_name(name, &params, &models, sampling(stochastic), OtherRules::Refuse))
+        .map(|name| {
+            method_by_name(
+                name,
+                &params,
+                &models,
+                sampling(stochastic),
+                OtherRules::Refuse,
+            )
+        })
         .collect::<Result<Vec<_>, _>>()
         .map_err(value_err)?;
     let mut scenarios = Vec::new();
@@ -118,8 +126,14 @@ impl PyPolicy {
         stochastic: bool,
     ) -> PyResult<PyPolicy> {
         let params = params(params_json)?;
-        let method =
-            method_by_name(name, &params, &models, sampling(stochastic), OtherRules::Refuse).map_err(value_err)?;
+        let method = method_by_name(
+            name,
+            &params,
+            &models,
+            sampling(stochastic),
+            OtherRules::Refuse,
+        )
+        .map_err(value_err)?;
         let scenario = *world.world.scenario();
         let mut policy = method.policy(&scenario).map_err(value_err)?;
         policy.reset(&scenario);

@@ -167,8 +167,14 @@ fn drive(venv: &mut VecEnv, steps: usize) {
         for a in &mut actions {
             *a = Action::ALL[rng.random_range(0..4)];
         }
-        venv.step_local(&actions, &mut rewards, &mut status, &mut last, &mut finished)
-            .unwrap();
+        venv.step_local(
+            &actions,
+            &mut rewards,
+            &mut status,
+            &mut last,
+            &mut finished,
+        )
+        .unwrap();
     }
 }
 
@@ -186,8 +192,7 @@ fn every_count_of_a_mix_gets_an_equal_share_of_the_steps() {
     let obs = ObsConfig::default();
     for (envs, per_env) in [(16, 5000), (4, 20_000)] {
         let mut venv =
-            VecEnv::with_fly_counts(scenario, &mix, obs, RewardConfig::default(), envs, 3)
-                .unwrap();
+            VecEnv::with_fly_counts(scenario, &mix, obs, RewardConfig::default(), envs, 3).unwrap();
         drive(&mut venv, per_env);
         let shares = venv.steps_per_fly_count();
         let total: u64 = shares.iter().map(|(_, s)| s).sum();
@@ -204,7 +209,10 @@ fn every_count_of_a_mix_gets_an_equal_share_of_the_steps() {
         let (least, most) = shares
             .iter()
             .fold((u64::MAX, 0), |(lo, hi), &(_, s)| (lo.min(s), hi.max(s)));
-        assert!(least > 0 && most - least <= bound, "{envs} copies: {shares:?}");
+        assert!(
+            least > 0 && most - least <= bound,
+            "{envs} copies: {shares:?}"
+        );
     }
 }
 
