@@ -83,18 +83,18 @@ def vec_rate(num_envs: int, threads: int, seconds: float, repeats: int) -> float
 
 
 def sisl_envs():
-    try:
-        from pettingzoo.sisl import pursuit_v4 as sisl
+    """PettingZoo's SISL pursuit: ``pursuit_v4`` where this PettingZoo has it
+    (1.25), else its successor ``pursuit_v6``."""
+    import importlib
 
-        name = "pursuit_v4"
-    except Exception:  # Newer PettingZoo renamed it (pursuit_v6) or sisl is absent.
+    for name in ("pursuit_v4", "pursuit_v6"):
         try:
-            from pettingzoo.sisl import pursuit_v6 as sisl
-
-            name = "pursuit_v6"
+            sisl = importlib.import_module(f"pettingzoo.sisl.{name}")
+            sisl.parallel_env().close()  # A deprecated name imports, then refuses to build.
+            return name, sisl
         except Exception:
-            return None, None
-    return name, sisl
+            continue
+    return None, None
 
 
 def main() -> None:
