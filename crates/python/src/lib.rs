@@ -7,8 +7,9 @@
 //! else: a world is `pursuit-vecenv`'s [`World`](pursuit_vecenv::World) (the
 //! `pursuit-env` step, encoders and allocation, the `pursuit-reward`
 //! rewards), many worlds its [`VecEnv`](pursuit_vecenv::VecEnv), methods and
-//! evaluation `pursuit-experiments`' registry and [`evaluate_cells`]
-//! (pursuit_experiments::evaluate_cells). Configuration crosses the boundary
+//! evaluation `pursuit-experiments`' registry
+//! ([`method_by_name`](pursuit_experiments::method_by_name)) and
+//! [`evaluate_cells`](pursuit_experiments::evaluate_cells). Configuration crosses the boundary
 //! as JSON text that the Rust types deserialise with their own checks
 //! (unknown keys are errors), so no option is re-declared here. Bad input
 //! raises a Python exception (`ValueError`, `TypeError`, `RuntimeError`

@@ -38,7 +38,7 @@ pub fn rng(seed: u64, stream: Stream, index: u64) -> SimRng {
 /// The seed of episode `episode` of parallel environment `env`: both indices
 /// go through the mix, so environments never replay each other's episodes.
 /// It lives beside the vectorised environment in `pursuit-vecenv`; it is
-/// [`derive`] on [`Stream::Episode`] (a test checks it).
+/// [`derive()`] on [`Stream::Episode`] (a test checks it).
 pub use pursuit_vecenv::episode_seed;
 
 #[cfg(test)]
