@@ -8,7 +8,9 @@ CI).
 One environment step is one joint action of every agent. Actions are drawn
 up front, outside the timed loops, so each loop times the environment and
 its Python API only. Every figure is the best of ``--repeats`` timed runs of
-``--seconds`` each (the least disturbed by other processes).
+``--seconds`` each (the least disturbed by other processes), per wall-clock
+second and per CPU second of the process (the fairer figure on a shared
+machine; with several threads it is the rate per busy core).
 
     python crates/python/benches/bench.py [--seconds 2] [--repeats 3]
 """
@@ -26,18 +28,22 @@ import pursuit
 SPIDERS, FLIES = 4, 10
 
 
-def timed(step_batch, seconds: float, repeats: int) -> float:
-    """Best rate over repeats of ``step_batch() -> env steps done``."""
-    best = 0.0
+def timed(step_batch, seconds: float, repeats: int) -> tuple:
+    """Best rates over repeats of ``step_batch() -> env steps done``: per
+    wall-clock second, and per CPU second of this process (all its threads),
+    which other processes on a shared machine disturb far less."""
+    best_wall = best_cpu = 0.0
     for _ in range(repeats):
-        steps, start = 0, time.perf_counter()
+        steps, start, cpu = 0, time.perf_counter(), time.process_time()
         while True:
             steps += step_batch()
             elapsed = time.perf_counter() - start
             if elapsed >= seconds:
                 break
-        best = max(best, steps / elapsed)
-    return best
+        used = time.process_time() - cpu
+        best_wall = max(best_wall, steps / elapsed)
+        best_cpu = max(best_cpu, steps / used)
+    return best_wall, best_cpu
 
 
 def parallel_rate(make_env, seconds: float, repeats: int, batch: int = 200) -> float:
@@ -119,13 +125,16 @@ def main() -> None:
     else:
         print("(PettingZoo's SISL environments are not installed: pip install 'pettingzoo[sisl]')")
     width = max(len(label) for label, _ in rows)
-    print(f"{'environment':<{width}}  {'env steps/s':>14}")
-    for label, rate in rows:
-        print(f"{label:<{width}}  {rate:>14,.0f}")
+    print(f"{'environment':<{width}}  {'env steps/s':>14}  {'per CPU-second':>14}")
+    for label, (wall, cpu) in rows:
+        print(f"{label:<{width}}  {wall:>14,.0f}  {cpu:>14,.0f}")
     if sisl is not None:
         ours = rows[0][1]
-        for label, rate in rows[-2:]:
-            print(f"parallel_env / {label}: {ours / rate:,.1f}x")
+        for label, theirs in rows[-2:]:
+            print(
+                f"parallel_env / {label}: {ours[0] / theirs[0]:,.1f}x wall, "
+                f"{ours[1] / theirs[1]:,.1f}x CPU"
+            )
 
 
 if __name__ == "__main__":
