@@ -13,6 +13,11 @@ from pettingzoo.test import (
 
 import pursuit
 
+# PettingZoo's checks report some API faults (an agent given a reward after it
+# was done, no agents left without every one finished) as warnings only: here
+# every warning is a failure.
+pytestmark = pytest.mark.filterwarnings("error")
+
 
 def test_parallel_api():
     parallel_api_test(pursuit.parallel_env(), num_cycles=1000)
