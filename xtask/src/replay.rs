@@ -50,7 +50,7 @@ pub struct ReplayArgs {
     /// The reward scheme whose components the player shows.
     #[arg(long, default_value = "hungarian", value_parser = cli::scheme)]
     reward: Scheme,
-    /// The HTML page (default: runs/replay/<methods>-<N>x<M>-seed<S>-episode<K>.html).
+    /// The HTML page (default: `runs/replay/<methods>-<N>x<M>-seed<S>-episode<K>.html`).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Also write the record (docs/replay-schema.md) as JSON here.

@@ -176,10 +176,9 @@ pub fn analyse(experiment: &Experiment, results: &RunResults) -> Analysis {
     let mut references = experiment.references();
     for (x, y) in PAIRS {
         // The claims compare these pairs cell by cell.
-        if results.methods.iter().any(|m| m == x) && !references.contains(&y) {
-            if results.methods.iter().any(|m| m == y) {
-                references.push(y);
-            }
+        let has = |name: &str| results.methods.iter().any(|m| m == name);
+        if has(x) && has(y) && !references.contains(&y) {
+            references.push(y);
         }
     }
     let paired = references

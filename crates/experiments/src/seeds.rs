@@ -412,7 +412,7 @@ pub struct Aggregates {
     /// The probabilities of improvement of [`PAIRS`], per spider count and
     /// overall.
     pub improvement: Vec<Improvement>,
-    /// Per method: the performance profile, at each of [`THRESHOLDS`] the
+    /// Per method: the performance profile, at each of [`thresholds`] the
     /// share of runs whose score exceeds it, with its interval.
     pub profiles: Vec<(String, Vec<(f64, Interval)>)>,
 }
