@@ -212,7 +212,7 @@ def test_evaluate_returns_the_records_of_xtask_eval():
     ]
     fields = {
         "method", "rules", "spiders", "flies", "episodes", "seed", "mean_length", "ci95_length",
-        "capture_rate", "flies_captured", "mean_reward", "ci95_reward", "planning_ms",
+        "capture_rate", "flies_captured", "mean_reward", "ci95_reward", "planning_ms", "training_seed",
     }
     assert set(records[0]) == fields
     # Thread counts do not change the numbers.

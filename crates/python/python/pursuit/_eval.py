@@ -36,7 +36,9 @@ def evaluate(
     every ``spiders`` × ``flies`` cell, exactly as ``cargo xtask eval --json``
     with the same arguments: one record per cell, with the fields ``method,
     rules, spiders, flies, episodes, seed, mean_length, ci95_length,
-    capture_rate, flies_captured, mean_reward, ci95_reward, planning_ms``.
+    capture_rate, flies_captured, mean_reward, ci95_reward, planning_ms,
+    training_seed`` (``None``: ``cargo xtask eval`` does not know a model's
+    training seed).
     ``depth``, ``samples``, ``base``, ``horizon`` and ``search`` are the
     Rollout flags; ``params`` the ``[params]`` tables of an experiment
     configuration (``rollout``, ``exact``, ``mappo``, ``dqn``)."""
