@@ -296,22 +296,34 @@ fn aggregates(md: &mut String, analysis: &Analysis) {
     let Some(aggregates) = &analysis.aggregates else {
         return;
     };
+    if aggregates.iqm.is_empty() && aggregates.improvement.is_empty() {
+        return;
+    }
     let cells = analysis.scores.as_ref().map_or(0, |s| s.cells.len());
-    let _ = writeln!(
-        md,
-        "## Aggregates over cells (rliable)\n\nNormalised score of a run on a cell: \
-         `(random − length) / (random − best)`, with `random` the `random` method's mean \
-         episode length and `best` the exact optimum where the cell was solved, else the \
-         shortest mean of any run on the cell (0: random play, 1: the best known; \
-         docs/DECISIONS.md says why). IQM: the interquartile mean over every cell and run \
-         ({cells} cells), with its 95% stratified-bootstrap interval (runs resampled within \
-         each cell).\n"
-    );
-    let _ = writeln!(
-        md,
-        "| method | runs per cell | IQM of the normalised score |"
-    );
-    let _ = writeln!(md, "|---|---|---|");
+    let _ = writeln!(md, "## Aggregates over cells (rliable)\n");
+    if aggregates.iqm.is_empty() {
+        let _ = writeln!(
+            md,
+            "No IQM or performance profile: they normalise by the `random` method, which this \
+             run leaves out.\n"
+        );
+    } else {
+        let _ = writeln!(
+            md,
+            "Normalised score of a run on a cell: \
+             `(random − length) / (random − best)`, with `random` the `random` method's mean \
+             episode length and `best` the exact optimum where the cell was solved, else the \
+             shortest mean of any run on the cell (0: random play, 1: the best known; \
+             docs/DECISIONS.md says why). IQM: the interquartile mean over every cell and run \
+             ({cells} cells), with its 95% stratified-bootstrap interval (runs resampled within \
+             each cell).\n"
+        );
+        let _ = writeln!(
+            md,
+            "| method | runs per cell | IQM of the normalised score |"
+        );
+        let _ = writeln!(md, "|---|---|---|");
+    }
     for (method, interval) in &aggregates.iqm {
         let runs = analysis
             .summaries

@@ -95,7 +95,11 @@ pub fn write_run(
             .expect("results always serialise"),
     )?;
     let mut figures = crate::figures::write_fig2(dir, experiment, results, &analysis.summaries)?;
-    if let Some(aggregates) = &analysis.aggregates {
+    if let Some(aggregates) = analysis
+        .aggregates
+        .as_ref()
+        .filter(|a| !a.profiles.is_empty())
+    {
         figures.push(crate::figures::write_profile(dir, experiment, aggregates)?);
     }
     let md = markdown(experiment, results, &analysis, wall_seconds, &figures);

@@ -84,8 +84,8 @@ pub struct ResultsFile {
     pub optima: Vec<crate::Optimum>,
     /// Optimality gaps on the solved cells.
     pub gaps: Vec<Gap>,
-    /// IQM, probabilities of improvement and performance profiles (absent
-    /// without a `random` method to normalise by).
+    /// IQM, probabilities of improvement and performance profiles (IQM and
+    /// profiles empty without a `random` method to normalise by).
     pub aggregates: Option<Aggregates>,
     /// The trainings behind the learned methods (empty without them).
     #[serde(default)]
@@ -187,9 +187,7 @@ pub fn analyse(experiment: &Experiment, results: &RunResults) -> Analysis {
         .collect();
     let gaps = gaps(results, &summaries);
     let scores = normalised_scores(results, &summaries);
-    let aggregates = scores
-        .as_ref()
-        .map(|scores| aggregates(results, scores, bootstrap));
+    let aggregates = Some(aggregates(results, scores.as_ref(), bootstrap));
     Analysis {
         summaries,
         paired,

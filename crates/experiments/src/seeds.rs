@@ -407,7 +407,7 @@ pub struct Improvement {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Aggregates {
     /// Per method: the IQM of its normalised scores over every cell and
-    /// run, with its stratified-bootstrap interval.
+    /// run, with its stratified-bootstrap interval (empty without scores).
     pub iqm: Vec<(String, Interval)>,
     /// The probabilities of improvement of [`PAIRS`], per spider count and
     /// overall.
@@ -425,15 +425,20 @@ pub fn thresholds() -> Vec<f64> {
     (0..=40).map(|i| f64::from(i) / 40.0).collect()
 }
 
-/// The aggregates of a run with normalised scores.
-pub fn aggregates(results: &RunResults, scores: &Scores, bootstrap: &Bootstrap) -> Aggregates {
-    let iqm = scores
-        .methods
+/// The aggregates of a run.
+/// Without normalised scores (no `random` method to normalise by) only the
+/// probabilities of improvement, which need none, are computed.
+pub fn aggregates(
+    results: &RunResults,
+    scores: Option<&Scores>,
+    bootstrap: &Bootstrap,
+) -> Aggregates {
+    let scored = scores.map_or(&[][..], |s| s.methods.as_slice());
+    let iqm = scored
         .iter()
         .map(|(m, tasks)| (m.clone(), bootstrap.stratified(tasks, iqm)))
         .collect();
-    let profiles = scores
-        .methods
+    let profiles = scored
         .iter()
         .map(|(m, tasks)| {
             let points = thresholds()

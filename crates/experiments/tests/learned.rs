@@ -547,7 +547,15 @@ fn training_seeds_are_runs_of_their_own_with_seed_level_statistics() {
         .unwrap();
     assert_eq!(vs_closest.test, pursuit_experiments::Test::SeedsAgainstRun);
     assert!(vs_closest.seed_interval.is_some());
-    assert!(json.aggregates.is_some(), "random is in the run");
+    let aggregates = json.aggregates.as_ref().unwrap();
+    assert!(
+        !aggregates.iqm.is_empty(),
+        "random is in the run: scores and an IQM"
+    );
+    assert!(
+        aggregates.improvement.is_empty(),
+        "no pair of the claims ran"
+    );
     assert!(files.written.iter().any(|f| f.ends_with("profile.png")));
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(report.contains("## Training seeds"), "{report}");
