@@ -7,10 +7,10 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use pursuit_experiments::{
     CellResult, Checkpoint, Experiment, ExperimentConfig, Progress, TrainProgress, Trained, run,
-    train_learned, training_jobs, write_run,
+    train_and_run, train_learned, training_jobs, write_run,
 };
 use pursuit_learn::CurvePoint;
 
@@ -149,16 +149,16 @@ impl TrainProgress for TrainingBar {
     }
 }
 
-/// Trains (or loads) the learned methods' models, with a progress bar.
-fn train(experiment: &mut Experiment) -> Result<()> {
+/// The bar over the trainings' steps, or `None` when the run trains nothing
+/// (no learned method, or models loaded with `--models`).
+fn training_bar(experiment: &Experiment, bars: &MultiProgress) -> Result<Option<TrainingBar>> {
     let config = &experiment.config;
     if config.training.models.is_some() {
-        train_learned(experiment, &pursuit_experiments::Silent)?;
-        return Ok(());
+        return Ok(None);
     }
     let planned = training_jobs(experiment)?;
     if planned.is_empty() {
-        return Ok(());
+        return Ok(None);
     }
     let jobs = planned.len();
     let budget: u64 = planned
@@ -168,45 +168,38 @@ fn train(experiment: &mut Experiment) -> Result<()> {
             _ => config.params.mappo.total_steps,
         })
         .sum();
-    let bar = ProgressBar::new(budget).with_style(
+    let bar = bars.add(ProgressBar::new(budget)).with_style(
         ProgressStyle::with_template(
-            "training [{bar:30}] {percent}% {elapsed} elapsed, ETA {eta} · {msg}",
+            "training   [{bar:30}] {percent}% {elapsed} elapsed, ETA {eta} · {msg}",
         )
         .expect("static template")
         .progress_chars("=> "),
     );
     bar.set_message(format!("trainings 0/{jobs}"));
-    let progress = TrainingBar {
+    Ok(Some(TrainingBar {
         bar,
         steps: (0..jobs).map(|_| AtomicU64::new(0)).collect(),
         done: AtomicUsize::new(0),
-    };
-    let started = Instant::now();
-    let trainings = train_learned(experiment, &progress)?;
-    progress.bar.finish_and_clear();
-    if !trainings.is_empty() {
-        let reused = trainings.iter().filter(|t| t.trained.reused).count();
-        println!(
-            "{} trainings in {:.1} s ({reused} found done in {})",
-            trainings.len(),
-            started.elapsed().as_secs_f64(),
-            experiment.config.out.join("models").display()
-        );
-    }
-    Ok(())
+    }))
 }
 
-/// Runs the command.
+/// Runs the command: trains the learned methods while the planners are
+/// evaluated, then evaluates the trained models, and writes the run folder.
 pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
     let config = args.config()?;
     let mut experiment = config.validate()?;
-    train(&mut experiment)?;
+    let bars = MultiProgress::new();
+    let training = training_bar(&experiment, &bars)?;
     let total_cells = experiment.methods.len() * experiment.scenarios.len();
-    let bar = ProgressBar::new(total_cells as u64 * config.episodes).with_style(
-        ProgressStyle::with_template("[{bar:30}] {percent}% {elapsed} elapsed, ETA {eta} · {msg}")
+    let bar = bars
+        .add(ProgressBar::new(total_cells as u64 * config.episodes))
+        .with_style(
+            ProgressStyle::with_template(
+                "evaluation [{bar:30}] {percent}% {elapsed} elapsed, ETA {eta} · {msg}",
+            )
             .expect("static template")
             .progress_chars("=> "),
-    );
+        );
     bar.set_message(format!("cells 0/{total_cells}"));
     let progress = Bar {
         bar,
@@ -214,16 +207,36 @@ pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
         total_cells,
     };
     let started = Instant::now();
-    let results = run(&experiment, &progress)?;
+    let results = match &training {
+        Some(training) => train_and_run(&mut experiment, training, &progress)?,
+        None => {
+            train_learned(&mut experiment, &pursuit_experiments::Silent)?;
+            run(&experiment, &progress)?
+        }
+    };
     let wall = started.elapsed().as_secs_f64();
+    if let Some(training) = &training {
+        training.bar.finish_and_clear();
+    }
     progress.bar.finish_and_clear();
+    if !experiment.trainings.is_empty() {
+        let trainings = &experiment.trainings;
+        let reused = trainings.iter().filter(|t| t.trained.reused).count();
+        let seconds: f64 = trainings.iter().map(|t| t.trained.wall_seconds).sum();
+        println!(
+            "{} trainings ({reused} found done in {}), {seconds:.1} s of training on {} threads",
+            trainings.len(),
+            experiment.config.out.join("models").display(),
+            rayon_threads(experiment.config.threads),
+        );
+    }
     let mut files = write_run(&config.out, &experiment, &results, wall)?;
     // A few cells' first episodes as HTML replays, linked from report.md.
     let replays = pursuit_replay::write_run_replays(&config.out, &experiment, &Default::default())?;
     pursuit_replay::link_replays(&config.out, &replays)?;
     files.written.extend(replays.into_iter().map(|r| r.path));
     println!(
-        "{} method runs × {} cells × {} episodes in {wall:.1} s; wrote {}:",
+        "{} method runs × {} cells × {} episodes, trainings included, in {wall:.1} s; wrote {}:",
         experiment.methods.len(),
         experiment.scenarios.len(),
         config.episodes,
@@ -233,4 +246,13 @@ pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
         println!("  {}", file.display());
     }
     Ok(())
+}
+
+/// The worker threads that `threads` (0: every core) gives.
+fn rayon_threads(threads: usize) -> usize {
+    if threads == 0 {
+        std::thread::available_parallelism().map_or(1, usize::from)
+    } else {
+        threads
+    }
 }

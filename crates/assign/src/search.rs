@@ -67,13 +67,26 @@ where
     /// Rows join the matching one at a time. Each join is a Dijkstra search over reduced costs
     /// from the new row to the nearest free column, along which the matching is then flipped;
     /// the potentials are moved so that every reduced cost stays non-negative, which is what
-    /// lets Dijkstra work and makes each join O(nm), the whole run O(n²m).
+    /// lets Dijkstra work and makes each join O(nm), the whole run O(n²m). When the rows'
+    /// cheapest columns all differ, a single pass finds the same matching first
+    /// ([`Search::take_row_minima`]).
     pub(crate) fn run<C: Cost<Wide = W>>(
         &mut self,
         n: usize,
         m: usize,
         entry: impl Fn(usize, usize) -> C + Copy,
     ) {
+        self.reset::<C>(n, m);
+        if self.take_row_minima(n, m, entry) {
+            return;
+        }
+        for row in 0..n {
+            self.join(row, m, entry);
+        }
+    }
+
+    /// Every row and column free, every potential zero.
+    fn reset<C: Cost<Wide = W>>(&mut self, n: usize, m: usize) {
         debug_assert!(n <= m);
         self.rows.clear();
         self.rows.resize(
@@ -91,9 +104,47 @@ where
         };
         self.cols.clear();
         self.cols.resize(m, col);
+    }
+
+    /// The shortcut for the common easy case: when the rows' cheapest columns (the lowest index
+    /// on ties) are all different, matches every row with its cheapest column and returns true;
+    /// otherwise changes nothing and returns false.
+    ///
+    /// That matching is optimal, since no row can do better; and it is the one the joins would
+    /// build, tie for tie. By induction over the joins: while every earlier row holds its own
+    /// cheapest column, every column potential is still zero, so row `r`'s first scan measures
+    /// its plain costs in column order and stops at the first minimum it meets, which is `r`'s
+    /// cheapest column; that column is free, so the join ends there, matches it, and moves only
+    /// row potentials. The shortcut therefore changes no result, only the time: one pass over
+    /// the matrix instead of `n` Dijkstra searches.
+    fn take_row_minima<C: Cost<Wide = W>>(
+        &mut self,
+        n: usize,
+        m: usize,
+        entry: impl Fn(usize, usize) -> C,
+    ) -> bool {
         for row in 0..n {
-            self.join(row, m, entry);
+            let mut best = 0;
+            let mut best_cost = entry(row, 0);
+            for col in 1..m {
+                let cost = entry(row, col);
+                // Strictly smaller, so that ties stay with the lowest index; entries are never NaN.
+                if cost < best_cost {
+                    best = col;
+                    best_cost = cost;
+                }
+            }
+            if self.cols[best].row != FREE {
+                for r in &mut self.rows[..row] {
+                    self.cols[r.col].row = FREE;
+                    r.col = FREE;
+                }
+                return false;
+            }
+            self.cols[best].row = row;
+            self.rows[row].col = best;
         }
+        true
     }
 
     /// Adds `new_row` to the matching along a shortest augmenting path.
@@ -188,5 +239,56 @@ where
             }
             col = previous;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+
+    use super::*;
+
+    /// The matching of the joins alone, without the shortcut.
+    fn joins_only(n: usize, m: usize, costs: &[i32]) -> Vec<usize> {
+        let mut search = Search::<i64>::new();
+        search.reset::<i32>(n, m);
+        for row in 0..n {
+            search.join(row, m, |r, c| costs[r * m + c]);
+        }
+        search.col_rows().collect()
+    }
+
+    fn with_shortcut(n: usize, m: usize, costs: &[i32]) -> Vec<usize> {
+        let mut search = Search::<i64>::new();
+        search.run(n, m, |r, c| costs[r * m + c]);
+        search.col_rows().collect()
+    }
+
+    /// Problems with `n <= m` and costs from a small range, so that ties, and row minima in
+    /// the same column, are frequent.
+    fn problems() -> impl Strategy<Value = (usize, usize, Vec<i32>)> {
+        (1_usize..=5, 0_usize..=6).prop_flat_map(|(n, extra)| {
+            let m = n + extra;
+            (Just(n), Just(m), prop::collection::vec(0_i32..4, n * m))
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(4096))]
+
+        /// The shortcut is an optimisation only: it picks the very matching the joins pick,
+        /// ties included, whether or not it applies.
+        #[test]
+        fn the_row_minima_shortcut_changes_no_matching((n, m, costs) in problems()) {
+            prop_assert_eq!(with_shortcut(n, m, &costs), joins_only(n, m, &costs));
+        }
+    }
+
+    #[test]
+    fn the_shortcut_gives_up_on_a_shared_minimum_and_leaves_the_search_clean() {
+        // Both rows' cheapest column is 0: the joins must decide, and row 1 ends in column 1.
+        let costs = [0, 5, 9, 0, 1, 9];
+        assert_eq!(with_shortcut(2, 3, &costs), [0, 1, FREE]);
+        assert_eq!(joins_only(2, 3, &costs), [0, 1, FREE]);
     }
 }

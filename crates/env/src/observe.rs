@@ -124,51 +124,78 @@ impl Observer {
         assert_eq!(out.len(), self.agent_len(), "actor observation buffer");
         let n = self.scenario.spiders();
         let own = state.spiders[agent];
-        let mut w = Writer::new(out);
-        w.cell(own, self.inv_w, self.inv_h);
-        for i in 0..n {
-            w.push(f32::from(u8::from(i == agent)));
+        let (own_out, rest) = out.split_at_mut(2);
+        own_out.copy_from_slice(&self.cell(own));
+        let (identity, rest) = rest.split_at_mut(n);
+        identity.fill(0.0);
+        identity[agent] = 1.0;
+        let (others, rest) = rest.split_at_mut(2 * (n - 1));
+        let other_cells = state
+            .spiders
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| i != agent);
+        for (pair, (_, &other)) in others.chunks_exact_mut(2).zip(other_cells) {
+            pair.copy_from_slice(&self.relative(own, other));
         }
-        for (i, &other) in state.spiders.iter().enumerate() {
-            if i != agent {
-                w.relative(own, other, self.inv_w, self.inv_h);
-            }
-        }
-        for j in 0..self.max_flies {
-            if j < state.flies.len() && state.active[j] {
-                w.relative(own, state.flies[j], self.inv_w, self.inv_h);
-                w.push(1.0);
-                w.push(f32::from(u8::from(allocation[agent] == Some(j))));
-                if self.config.parity {
-                    w.push(parity(own, state.flies[j]));
-                }
-            } else {
-                w.zeros(AGENT_FLY + self.parity_len());
-            }
-        }
-        self.write_blocked(state, agent, &mut w);
-        w.finish();
+        let slot = AGENT_FLY + self.parity_len();
+        let (flies, blocked) = rest.split_at_mut(self.max_flies * slot);
+        let target = allocation[agent];
+        self.write_fly_slots(state, own, flies, slot, |j| {
+            f32::from(u8::from(target == Some(j)))
+        });
+        self.write_blocked(state, agent, blocked);
     }
 
     /// Spider `agent`'s local observation: its own cell and the flies.
     pub fn write_local(&self, state: &State, agent: usize, out: &mut [f32]) {
         assert_eq!(out.len(), self.local_len(), "local observation buffer");
         let own = state.spiders[agent];
-        let mut w = Writer::new(out);
-        w.cell(own, self.inv_w, self.inv_h);
-        for j in 0..self.max_flies {
-            if j < state.flies.len() && state.active[j] {
-                w.relative(own, state.flies[j], self.inv_w, self.inv_h);
-                w.push(1.0);
-                if self.config.parity {
-                    w.push(parity(own, state.flies[j]));
-                }
-            } else {
-                w.zeros(LOCAL_FLY + self.parity_len());
+        let (own_out, rest) = out.split_at_mut(2);
+        own_out.copy_from_slice(&self.cell(own));
+        let slot = LOCAL_FLY + self.parity_len();
+        let (flies, blocked) = rest.split_at_mut(self.max_flies * slot);
+        self.write_fly_slots(state, own, flies, slot, |_| 0.0);
+        self.write_blocked(state, agent, blocked);
+    }
+
+    /// The fly slots of a spider at `own`, `slot` entries each: `dx, dy,
+    /// active`, then (when `slot` has room for it) `extra(j)`, then the
+    /// optional parity; zeros for missing and captured flies. Written slot by
+    /// slot with fixed-size chunks, so the hot loop has no bounds checks.
+    #[inline]
+    fn write_fly_slots(
+        &self,
+        state: &State,
+        own: Cell,
+        out: &mut [f32],
+        slot: usize,
+        extra: impl Fn(usize) -> f32,
+    ) {
+        let with_extra = slot - self.parity_len() > LOCAL_FLY;
+        let mut slots = out.chunks_exact_mut(slot);
+        let flies = state.flies.iter().zip(&state.active).enumerate();
+        for ((j, (&fly, &active)), entries) in flies.zip(&mut slots) {
+            if !active {
+                entries.fill(0.0);
+                continue;
+            }
+            let [dx, dy] = self.relative(own, fly);
+            entries[0] = dx;
+            entries[1] = dy;
+            entries[2] = 1.0;
+            let mut at = LOCAL_FLY;
+            if with_extra {
+                entries[at] = extra(j);
+                at += 1;
+            }
+            if self.config.parity {
+                entries[at] = parity(own, fly);
             }
         }
-        self.write_blocked(state, agent, &mut w);
-        w.finish();
+        for entries in slots {
+            entries.fill(0.0);
+        }
     }
 
     /// The global state: every spider, every fly slot with its active flag,
@@ -208,20 +235,38 @@ impl Observer {
         w.finish();
     }
 
-    fn write_blocked(&self, state: &State, agent: usize, w: &mut Writer<'_>) {
+    /// The blocked flags of spider `agent`, into `out` (empty when they are
+    /// switched off).
+    fn write_blocked(&self, state: &State, agent: usize, out: &mut [f32]) {
         if !self.config.blocked {
+            debug_assert!(out.is_empty(), "layout length mismatch");
             return;
         }
         let rules = self.scenario.rules();
         let own = state.spiders[agent];
-        for &action in Action::available(rules) {
+        for (flag, &action) in out.iter_mut().zip(Action::available(rules)) {
             let blocked = match own.step(action, rules) {
                 None => true,
                 Some(_) if action == Action::Stay => false,
                 Some(to) => rules.spider_collisions && state.spiders.contains(&to),
             };
-            w.push(f32::from(u8::from(blocked)));
+            *flag = f32::from(u8::from(blocked));
         }
+    }
+
+    /// A cell's grid-normalised coordinates.
+    #[inline]
+    fn cell(&self, cell: Cell) -> [f32; 2] {
+        [f32::from(cell.x) * self.inv_w, f32::from(cell.y) * self.inv_h]
+    }
+
+    /// `to − from`, grid-normalised.
+    #[inline]
+    fn relative(&self, from: Cell, to: Cell) -> [f32; 2] {
+        [
+            (f32::from(to.x) - f32::from(from.x)) * self.inv_w,
+            (f32::from(to.y) - f32::from(from.y)) * self.inv_h,
+        ]
     }
 }
 
@@ -255,11 +300,6 @@ impl<'a> Writer<'a> {
     fn cell(&mut self, cell: Cell, inv_w: f32, inv_h: f32) {
         self.push(f32::from(cell.x) * inv_w);
         self.push(f32::from(cell.y) * inv_h);
-    }
-
-    fn relative(&mut self, from: Cell, to: Cell, inv_w: f32, inv_h: f32) {
-        self.push((f32::from(to.x) - f32::from(from.x)) * inv_w);
-        self.push((f32::from(to.y) - f32::from(from.y)) * inv_h);
     }
 
     fn finish(self) {

@@ -12,13 +12,14 @@
 //! folders, with or without `seed-<s>/` levels).
 
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use pursuit_env::{Policy, Scenario};
 use pursuit_learn::mappo::Sampling;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::config::{ConfigError, Experiment, MethodRun};
+use crate::config::{ConfigError, Experiment, ExperimentConfig, MethodRun};
 use crate::learned::{Checkpoint, LearnedMethod, Learner};
 use crate::method::{Method, MethodError, MethodParams};
 use crate::training::{LearnerConfig, TrainError, TrainProgress, TrainSpec, Trained, train_cell};
@@ -202,12 +203,7 @@ pub fn train_learned(
     progress: &dyn TrainProgress,
 ) -> Result<Vec<CellTraining>, LearnersError> {
     let config = experiment.config.clone();
-    let learned: Vec<String> = config
-        .methods
-        .iter()
-        .filter(|m| LEARNED.contains(&m.as_str()))
-        .cloned()
-        .collect();
+    let learned = learned_methods(&config);
     if learned.is_empty() {
         return Ok(Vec::new());
     }
@@ -235,45 +231,28 @@ pub fn train_learned(
         }
         return Ok(Vec::new());
     }
-    let jobs = training_jobs(experiment)?;
-    let pool = crate::runner::pool(config.threads)?;
-    let trainings = pool.install(|| {
-        jobs.par_iter()
-            .enumerate()
-            .map(|(index, job)| {
-                let dir = cell_dir(
-                    &config.out,
-                    &job.method,
-                    job.seed,
-                    &job.scenario,
-                    &job.fly_mix,
-                );
-                let learner = Learner::from_name(&job.method).expect("a learned method's name");
-                let spec = TrainSpec {
-                    learner: learner_config(learner, &config.params, &job.fly_mix)?,
-                    scenario: job.scenario,
-                    seed: job.seed,
-                };
-                let trained = train_cell(&dir, &spec, &mut |p| progress.point(index, p)).map_err(
-                    |source| LearnersError::Train {
-                        method: job.method.clone(),
-                        spiders: job.scenario.spiders(),
-                        flies: job.scenario.flies(),
-                        source,
-                    },
-                )?;
-                progress.trained(index, &trained);
-                Ok(CellTraining {
-                    method: job.method.clone(),
-                    seed: job.seed,
-                    scenario: job.scenario,
-                    fly_mix: job.fly_mix.clone(),
-                    dir,
-                    trained,
-                })
-            })
-            .collect::<Result<Vec<_>, LearnersError>>()
-    })?;
+    let trainings = train_models(experiment, progress)?;
+    install_trainings(experiment, &learned, trainings.clone());
+    Ok(trainings)
+}
+
+/// The configured methods that are learned, in configuration order.
+pub(crate) fn learned_methods(config: &ExperimentConfig) -> Vec<String> {
+    config
+        .methods
+        .iter()
+        .filter(|m| LEARNED.contains(&m.as_str()))
+        .cloned()
+        .collect()
+}
+
+/// Puts the learned methods' trained models in place of their runs.
+pub(crate) fn install_trainings(
+    experiment: &mut Experiment,
+    learned: &[String],
+    trainings: Vec<CellTraining>,
+) {
+    let config = experiment.config.clone();
     for name in learned {
         let runs = config
             .training
@@ -282,7 +261,7 @@ pub fn train_learned(
             .map(|&seed| {
                 let models = trainings
                     .iter()
-                    .filter(|t| t.method == name && t.seed == seed)
+                    .filter(|t| t.method == *name && t.seed == seed)
                     .map(|t| {
                         let model = match config.training.checkpoint {
                             Checkpoint::Best => &t.trained.model,
@@ -291,14 +270,101 @@ pub fn train_learned(
                         (t.dir.clone(), model.clone())
                     })
                     .collect();
-                let method = LearnedMethod::from_models(&name, models, config.training.sampling);
+                let method = LearnedMethod::from_models(name.as_str(), models, config.training.sampling);
                 MethodRun::learned(Box::new(method), seed)
             })
             .collect();
-        replace_runs(experiment, &name, runs);
+        replace_runs(experiment, name, runs);
     }
-    experiment.trainings = trainings.clone();
+    experiment.trainings = trainings;
+}
+
+/// Trains every learned method's models of `experiment` (see
+/// [`train_learned`]), reading the experiment only. The jobs run on a pool
+/// of the configured threads, longest first (more spiders first, DQN before
+/// MAPPO), each worker taking the next job as soon as it is free, so that
+/// no core idles while long trainings remain (greedy longest-processing-time
+/// scheduling). The order changes no result: a training depends only on its
+/// own configuration and seed. The trainings are returned in job order.
+pub(crate) fn train_models(
+    experiment: &Experiment,
+    progress: &dyn TrainProgress,
+) -> Result<Vec<CellTraining>, LearnersError> {
+    let config = &experiment.config;
+    let jobs = training_jobs(experiment)?;
+    let pool = crate::runner::pool(config.threads)?;
+    let order = longest_first(&jobs);
+    let next = AtomicUsize::new(0);
+    let slots: Vec<Mutex<Option<Result<CellTraining, LearnersError>>>> =
+        jobs.iter().map(|_| Mutex::new(None)).collect();
+    let train_one = |index: usize| -> Result<CellTraining, LearnersError> {
+        let job = &jobs[index];
+        let dir = cell_dir(
+            &config.out,
+            &job.method,
+            job.seed,
+            &job.scenario,
+            &job.fly_mix,
+        );
+        let learner = Learner::from_name(&job.method).expect("a learned method's name");
+        let spec = TrainSpec {
+            learner: learner_config(learner, &config.params, &job.fly_mix)?,
+            scenario: job.scenario,
+            seed: job.seed,
+        };
+        let trained = train_cell(&dir, &spec, &mut |p| progress.point(index, p)).map_err(
+            |source| LearnersError::Train {
+                method: job.method.clone(),
+                spiders: job.scenario.spiders(),
+                flies: job.scenario.flies(),
+                source,
+            },
+        )?;
+        progress.trained(index, &trained);
+        Ok(CellTraining {
+            method: job.method.clone(),
+            seed: job.seed,
+            scenario: job.scenario,
+            fly_mix: job.fly_mix.clone(),
+            dir,
+            trained,
+        })
+    };
+    pool.broadcast(|_| {
+        while let Some(&index) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
+            let outcome = train_one(index);
+            let failed = outcome.is_err();
+            *slots[index].lock().expect("no worker panics holding it") = Some(outcome);
+            if failed {
+                // The other workers finish their current job and take no new one.
+                next.store(order.len(), Ordering::Relaxed);
+            }
+        }
+    });
+    let mut trainings = Vec::with_capacity(jobs.len());
+    // A job skipped after another failed has no outcome; the failure is returned.
+    for outcome in slots
+        .into_iter()
+        .filter_map(|slot| slot.into_inner().expect("no worker panics holding it"))
+    {
+        trainings.push(outcome?);
+    }
     Ok(trainings)
+}
+
+/// Job indices from the longest expected training to the shortest: more
+/// spiders first, then DQN (slower per step than MAPPO here), then job order.
+fn longest_first(jobs: &[TrainingJob]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    order.sort_by_key(|&i| {
+        let job = &jobs[i];
+        (
+            std::cmp::Reverse(job.scenario.spiders()),
+            job.method != "dqn",
+            i,
+        )
+    });
+    order
 }
 
 /// Puts `runs` in place of every run of the method `name`, where its first was.

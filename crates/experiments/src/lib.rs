@@ -52,6 +52,7 @@ pub use report::{
 };
 pub use runner::{
     CellOutcome, Optimum, Progress, RunResults, Silent, method_names, rules_label, run,
+    train_and_run,
 };
 pub use seeds::{
     ALPHA, Aggregates, Improvement, PAIRS, PairedDiff, Scores, SeedStat, SeedSummary, Tally, Test,

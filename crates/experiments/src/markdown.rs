@@ -51,7 +51,7 @@ pub fn markdown(
         md,
         "Rules `{}`, {}×{} grid, max_steps {}; {} episodes per cell and method, seed {}, \
          the same initial states for every method; team reward scored with the `{}` scheme. \
-         Wall time of the evaluation {:.1} s. The resolved configuration is `config.toml` \
+         Wall time {:.1} s (trainings included where this run trained models). The resolved configuration is `config.toml` \
          beside this file.\n",
         crate::runner::rules_label(experiment),
         experiment.rules.width,

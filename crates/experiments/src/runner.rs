@@ -1,11 +1,16 @@
 //! Runs a checked [`Experiment`]: every method on every cell, in parallel
-//! over cells and episodes, on a thread pool of the configured size.
+//! over cells and episodes, on a thread pool of the configured size; and
+//! [`train_and_run`], which evaluates the planners while the learners train.
 
 use pursuit_env::Scenario;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::config::{ConfigError, Experiment};
+use crate::config::{ConfigError, Experiment, MethodRun};
+use crate::learners::{
+    LearnersError, install_trainings, learned_methods, train_learned, train_models,
+};
+use crate::training::TrainProgress;
 use crate::eval::{CellResult, EpisodeResult, Summary, evaluate};
 use crate::method::MethodError;
 
@@ -131,11 +136,88 @@ pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool, ConfigError> {
 
 /// Evaluates every method on every cell.
 pub fn run(experiment: &Experiment, progress: &dyn Progress) -> Result<RunResults, ConfigError> {
+    let pool = pool(experiment.config.threads)?;
+    let every: Vec<usize> = (0..experiment.methods.len()).collect();
+    let cells = evaluate_runs(experiment, &every, &pool, progress)?;
+    let optima = pool.install(|| optima(experiment))?;
+    Ok(RunResults {
+        methods: method_names(experiment),
+        cells,
+        optima,
+    })
+}
+
+/// Trains the learned methods and evaluates every method: what
+/// [`train_learned`] and then [`run`] do, with the same results, except
+/// that the planners, which need no model, are evaluated while the learners
+/// train, on the cores that the trainings leave idle (each training is one
+/// thread, and the last ones finish one by one).
+pub fn train_and_run(
+    experiment: &mut Experiment,
+    training: &dyn TrainProgress,
+    progress: &dyn Progress,
+) -> Result<RunResults, LearnersError> {
+    let learned = learned_methods(&experiment.config);
+    if learned.is_empty() || experiment.config.training.models.is_some() {
+        train_learned(experiment, training)?;
+        return Ok(run(experiment, progress)?);
+    }
+    let pool = pool(experiment.config.threads)?;
+    let planners: Vec<usize> = (0..experiment.methods.len())
+        .filter(|&m| experiment.methods[m].seed.is_none())
+        .collect();
+    let shared: &Experiment = experiment;
+    let (planner_cells, trainings) = std::thread::scope(|scope| {
+        let planners = scope.spawn(|| evaluate_runs(shared, &planners, &pool, progress));
+        let trainings = train_models(shared, training);
+        let planner_cells = planners
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        (planner_cells, trainings)
+    });
+    let trainings = trainings?;
+    let planner_cells = planner_cells?;
+    let names: Vec<String> = experiment.methods.iter().map(MethodRun::name).collect();
+    install_trainings(experiment, &learned, trainings);
+    let trained: Vec<usize> = (0..experiment.methods.len())
+        .filter(|&m| experiment.methods[m].seed.is_some())
+        .collect();
+    let mut cells = evaluate_runs(experiment, &trained, &pool, progress)?;
+    for mut cell in planner_cells {
+        let name = &names[cell.method];
+        cell.method = experiment
+            .methods
+            .iter()
+            .position(|run| run.name() == *name)
+            .expect("a planner keeps its run");
+        cells.push(cell);
+    }
+    let scenarios = &experiment.scenarios;
+    cells.sort_by_key(|cell| {
+        let at = scenarios.iter().position(|s| *s == cell.scenario);
+        (cell.method, at)
+    });
+    let optima = pool.install(|| optima(experiment))?;
+    Ok(RunResults {
+        methods: method_names(experiment),
+        cells,
+        optima,
+    })
+}
+
+/// Evaluates the method runs `runs` (indices into the experiment's) on
+/// every cell: runs-major, cells in configuration order.
+fn evaluate_runs(
+    experiment: &Experiment,
+    runs: &[usize],
+    pool: &rayon::ThreadPool,
+    progress: &dyn Progress,
+) -> Result<Vec<CellOutcome>, ConfigError> {
     let config = &experiment.config;
-    let pool = pool(config.threads)?;
     let label = rules_label(experiment);
-    let tasks: Vec<(usize, Scenario)> = (0..experiment.methods.len())
-        .flat_map(|m| experiment.scenarios.iter().map(move |&s| (m, s)))
+    let tasks: Vec<(usize, Scenario)> = runs
+        .iter()
+        .flat_map(|&m| experiment.scenarios.iter().map(move |&s| (m, s)))
         .collect();
     let cells = pool.install(|| {
         tasks
@@ -169,12 +251,7 @@ pub fn run(experiment: &Experiment, progress: &dyn Progress) -> Result<RunResult
             })
             .collect::<Result<Vec<_>, MethodError>>()
     })?;
-    let optima = pool.install(|| optima(experiment))?;
-    Ok(RunResults {
-        methods: method_names(experiment),
-        cells,
-        optima,
-    })
+    Ok(cells)
 }
 
 /// The experiment's method names in configuration order, each once.

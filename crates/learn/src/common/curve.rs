@@ -157,9 +157,9 @@ pub(crate) struct BestModel<N> {
 }
 
 impl<N> BestModel<N> {
-    pub(crate) fn new(patience: u64) -> BestModel<N> {
+    pub(crate) fn new(stopping: EarlyStopping) -> BestModel<N> {
         BestModel {
-            stopping: EarlyStopping::new(patience),
+            stopping,
             best: None,
         }
     }
@@ -192,18 +192,29 @@ impl<N> BestModel<N> {
 }
 
 /// SPEC section 6's rule: stop when the mean episode reward has not
-/// improved for `patience` environment steps (`0`: never).
+/// improved for `patience` environment steps (`0`: never), optionally not
+/// counting the first `warmup` steps.
 #[derive(Clone, Debug)]
 pub struct EarlyStopping {
     patience: u64,
+    warmup: u64,
     best: Option<(f32, u64)>,
 }
 
 impl EarlyStopping {
     /// A rule with the given patience.
     pub fn new(patience: u64) -> EarlyStopping {
+        EarlyStopping::with_warmup(patience, 0)
+    }
+
+    /// A rule whose patience starts counting at `warmup` steps at the
+    /// earliest: DQN's, whose rewards during the ε decay measure its
+    /// exploration more than its policy (a run stopped there is one that
+    /// never played greedily; docs/DECISIONS.md, "DQN's early stopping").
+    pub fn with_warmup(patience: u64, warmup: u64) -> EarlyStopping {
         EarlyStopping {
             patience,
+            warmup,
             best: None,
         }
     }
@@ -220,7 +231,7 @@ impl EarlyStopping {
             _ => self.best = Some((reward, steps)),
         }
         let (_, since) = self.best.expect("set above");
-        self.patience > 0 && steps - since >= self.patience
+        self.patience > 0 && steps >= self.warmup && steps - since.max(self.warmup) >= self.patience
     }
 
     /// The best mean reward so far and the step it was reached at.
@@ -269,6 +280,15 @@ mod tests {
         assert!(!rule.observe(199, Some(2.0)), "equal is not better");
         assert!(rule.observe(200, Some(1.9)));
         assert_eq!(rule.best(), Some((2.0, 100)));
+        let mut late = EarlyStopping::with_warmup(100, 1_000);
+        assert!(!late.observe(50, Some(5.0)));
+        assert!(!late.observe(999, Some(1.0)), "no stop during the warmup");
+        assert!(
+            !late.observe(1_099, Some(1.0)),
+            "patience counts from the warmup's end"
+        );
+        assert!(late.observe(1_100, Some(1.0)));
+        assert_eq!(late.best(), Some((5.0, 50)));
         let mut never = EarlyStopping::new(0);
         assert!(!never.observe(1, Some(1.0)));
         assert!(!never.observe(1_000_000, Some(0.0)));

@@ -23,8 +23,9 @@ pub const FORMAT: u32 = 2;
 /// an episode for the critic, how a fly mix is stepped. Bump it with any
 /// change that makes training with the same configuration and seed mean
 /// something else (2: flex default, balanced fly mix, best checkpoint, time
-/// limit terminal for MAPPO's critic).
-pub const LEARN_VERSION: u32 = 2;
+/// limit terminal for MAPPO's critic; 3: DQN's patience counts from the end
+/// of its ε decay).
+pub const LEARN_VERSION: u32 = 3;
 
 /// The semantic versions a model was made under: the environment's, the
 /// reward's and the learners'. A model of other versions is refused when

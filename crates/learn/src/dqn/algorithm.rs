@@ -17,7 +17,9 @@ use super::loss::{TdInputs, huber, td_targets};
 use super::model::{DqnModel, ModelSpec, QShape, q_values};
 use crate::common::backend::keep_freed_memory;
 use crate::common::clip::clip_global_norm;
-use crate::common::curve::{BestModel, CurvePoint, EpisodeWindow, Timing, Training};
+use crate::common::curve::{
+    BestModel, CurvePoint, EarlyStopping, EpisodeWindow, Timing, Training,
+};
 use crate::common::network::{SlotMlp, argmax};
 use crate::common::replay::{ReplayBatch, ReplayBuffer, ReplayShape, StepBatch};
 use crate::common::seed::{Stream, rng};
@@ -39,7 +41,8 @@ use crate::error::LearnError;
 /// loss of the gradient steps since the previous point (0 before learning
 /// starts), its `entropy` holds ε, and `updates` counts gradient steps.
 /// Training stops after `total_steps` environment steps (rounded up to a
-/// multiple of `envs`), or earlier by MAPPO's early-stopping rule.
+/// multiple of `envs`), or earlier by MAPPO's early-stopping rule, whose
+/// patience starts counting once ε has decayed ([`EarlyStopping::with_warmup`]).
 pub fn train(
     config: &ValidDqnConfig,
     scenario: Scenario,
@@ -62,7 +65,10 @@ pub fn train(
     let mut optim = AdamConfig::new().init();
     let mut run = Run::new(config, &spec, &shape, seed, device)?;
     let mut curve = Vec::new();
-    let mut best = BestModel::new(config.patience);
+    let mut best = BestModel::new(EarlyStopping::with_warmup(
+        config.patience,
+        config.exploration_steps(),
+    ));
     let start = Instant::now();
     while run.steps < config.total_steps {
         let acting = Instant::now();

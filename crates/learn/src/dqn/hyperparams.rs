@@ -137,6 +137,12 @@ impl Valid<DqnConfig> {
             .expect("the default configuration is valid")
     }
 
+    /// Environment steps of the ε decay, `exploration_fraction · total_steps`
+    /// rounded; early stopping does not count them.
+    pub fn exploration_steps(&self) -> u64 {
+        (f64::from(self.exploration_fraction) * self.total_steps as f64).round() as u64
+    }
+
     /// ε after `steps` environment steps: linear from `eps_start` to
     /// `eps_end` over `exploration_fraction · total_steps`, then `eps_end`.
     pub fn epsilon(&self, steps: u64) -> f32 {

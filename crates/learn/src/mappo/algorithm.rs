@@ -16,7 +16,9 @@ use super::model::{MappoModel, MappoNet, ModelSpec, NetShape};
 use crate::common::backend::keep_freed_memory;
 use crate::common::buffer::{BufferShape, MinibatchData, RolloutBuffer};
 use crate::common::clip::clip_global_norm;
-use crate::common::curve::{BestModel, CurvePoint, EpisodeWindow, Timing, Training};
+use crate::common::curve::{
+    BestModel, CurvePoint, EarlyStopping, EpisodeWindow, Timing, Training,
+};
 use crate::common::seed::{Stream, rng};
 use crate::common::vec_env::{EpisodeStats, VecEnv};
 use crate::error::LearnError;
@@ -34,7 +36,7 @@ use crate::error::LearnError;
 ///
 /// Training stops after `total_steps` environment steps, or earlier by
 /// SPEC section 6's rule (see
-/// [`EarlyStopping`](crate::common::curve::EarlyStopping)); the step count
+/// [`EarlyStopping`]); the step count
 /// is rounded up to whole updates.
 pub fn train(
     config: &ValidMappoConfig,
@@ -51,7 +53,7 @@ pub fn train(
     let mut optim = AdamConfig::new().with_epsilon(1e-5).init();
     let mut run = Run::new(config, &spec, &shape, seed, device.clone())?;
     let mut curve = Vec::new();
-    let mut best = BestModel::new(config.patience);
+    let mut best = BestModel::new(EarlyStopping::new(config.patience));
     let start = Instant::now();
     while run.steps < config.total_steps {
         let rollout_start = Instant::now();

@@ -112,15 +112,31 @@ fn plain_dqn_and_the_raw_observation_train_too() {
 fn early_stopping_ends_a_run_whose_reward_stopped_improving() {
     let config = DqnConfig {
         patience: 1024,
+        exploration_fraction: 0.025,
         ..small_config(200_000).get().clone()
     }
     .check()
     .unwrap();
+    let warmup = config.exploration_steps();
+    assert_eq!(warmup, 5_000);
     let training = dqn::train(&config, scenario(3, 1, 1), 5, &mut |_| {}).unwrap();
-    let best = support::assert_stopped_early(&training.curve, 1024, 200_000);
+    let last = training.curve.last().unwrap().steps;
+    assert!(last < 200_000, "ran to the budget");
+    let best = training.best_step;
+    // Patience counts from the best mean or the end of the ε decay,
+    // whichever is later, and the rule is checked at every curve point.
+    let from = best.max(warmup);
+    assert!(
+        (1024..1024 + config.steps_per_point).contains(&(last - from)),
+        "stopped at {last}, best at {best}, ε decayed at {warmup}"
+    );
+    let means = training.curve.iter().filter_map(|p| p.mean_reward.map(|r| (r, p.steps)));
+    let (_, first_best) = means.fold((f32::NEG_INFINITY, 0), |top, (r, s)| {
+        if r > top.0 { (r, s) } else { top }
+    });
     // The best model is kept: the networks of the best update, not the
     // last, which trained `patience` steps past it.
-    assert_eq!(training.best_step, best);
+    assert_eq!(best, first_best);
     let dir = support::temp_dir("dqn", "best-and-last");
     training.best.save(dir.join("best")).unwrap();
     training.last.save(dir.join("last")).unwrap();
