@@ -4,7 +4,7 @@
 
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use pursuit_env::Scenario;
 use pursuit_experiments::{Learner, LearnerConfig, TrainSpec, train_cell};
@@ -39,17 +39,51 @@ fn cpu_seconds() -> Option<f64> {
     Some(ns * 1e-9)
 }
 
+/// Checks every flag: the cell and the steps, rounded up to whole
+/// iterations (with a note when they were); trains nothing.
+pub fn prepare(args: &BenchTrainArgs) -> Result<(Scenario, u64, String)> {
+    let learner = args.method;
+    let scenario = Scenario::paper(args.spiders, args.flies)
+        .with_context(|| format!("--spiders {} --flies {}", args.spiders, args.flies))?;
+    // Training runs whole iterations: MAPPO's updates of steps_per_update
+    // steps, DQN's steps of every environment copy at once.
+    let (unit, what) = match learner {
+        Learner::Mappo => (
+            MappoConfig::default().steps_per_update as u64,
+            "one MAPPO update",
+        ),
+        Learner::Dqn => (
+            DqnConfig::default().envs as u64,
+            "one step of every DQN environment",
+        ),
+    };
+    if args.steps < unit {
+        bail!("--steps {}: at least {unit} ({what})", args.steps);
+    }
+    let steps = args
+        .steps
+        .checked_next_multiple_of(unit)
+        .with_context(|| format!("--steps {}: too large", args.steps))?;
+    let rounded = if steps == args.steps {
+        String::new()
+    } else {
+        format!(
+            " (--steps {} rounded up to whole iterations of {unit})",
+            args.steps
+        )
+    };
+    Ok((scenario, steps, rounded))
+}
+
 /// Runs the command.
 pub fn run(args: &BenchTrainArgs) -> Result<()> {
     let learner = args.method;
-    let scenario = Scenario::paper(args.spiders, args.flies)
-        .with_context(|| format!("{} spiders × {} flies", args.spiders, args.flies))?;
+    let (scenario, steps, rounded) = prepare(args)?;
     println!(
-        "{} on {}×{} (paper rules), {} environment steps per backend, default hyper-parameters, no early stopping",
+        "{} on {}×{} (paper rules), {steps} environment steps per backend{rounded}, default hyper-parameters, no early stopping",
         args.method.name(),
         args.spiders,
         args.flies,
-        args.steps
     );
     let dir = std::env::temp_dir().join(format!("pursuit-bench-train-{}", std::process::id()));
     let mut first: Option<f64> = None;
@@ -58,7 +92,7 @@ pub fn run(args: &BenchTrainArgs) -> Result<()> {
             Learner::Mappo => LearnerConfig::Mappo(
                 MappoConfig {
                     backend,
-                    total_steps: args.steps,
+                    total_steps: steps,
                     patience: 0,
                     ..MappoConfig::default()
                 }
@@ -67,7 +101,7 @@ pub fn run(args: &BenchTrainArgs) -> Result<()> {
             Learner::Dqn => LearnerConfig::Dqn(
                 DqnConfig {
                     backend,
-                    total_steps: args.steps,
+                    total_steps: steps,
                     patience: 0,
                     ..DqnConfig::default()
                 }

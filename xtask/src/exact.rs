@@ -49,14 +49,50 @@ fn grid(spec: &str, rules: Rules) -> Result<Rules> {
     })
 }
 
-/// Runs the command.
-pub fn run(args: &ExactArgs) -> Result<()> {
-    let mut rules = cli::rules(&args.rules)?;
+/// The most memory `--max-gib` may allow the solver.
+const MAX_GIB: f64 = 1024.0;
+
+/// The ratio of a policy's mean length to the optimum, where the two
+/// measure the same thing. The optimum is computed without a step limit;
+/// a policy truncated at `max_steps` with positive probability has a mean
+/// capped by the limit, and its ratio to an unlimited optimum would
+/// understate it (with `max_steps = 1` it is below 1), so none is given.
+fn ratio(mean: f64, unfinished: f64, optimum: f64) -> String {
+    // The value iteration's own tolerance: below it, nothing was truncated.
+    if unfinished > 1e-9 {
+        "no ratio to optimal: the optimum has no step limit, this policy's mean is truncated"
+            .to_owned()
+    } else {
+        format!("ratio to optimal {:.3}", mean / optimum)
+    }
+}
+
+/// What `exact` checks before solving.
+pub struct Prepared {
+    rules: Rules,
+    scenario: Scenario,
+    config: ExactConfig,
+    policies: Vec<Heuristic>,
+}
+
+/// Checks every flag; solves nothing.
+pub fn prepare(args: &ExactArgs) -> Result<Prepared> {
+    let mut rules = cli::rules(&args.rules).context("--rules")?;
     if let Some(spec) = &args.grid {
         rules = grid(spec, rules)?;
     }
-    let scenario = Scenario::new(rules, args.spiders, args.flies)
-        .with_context(|| format!("{} spiders × {} flies", args.spiders, args.flies))?;
+    let scenario = Scenario::new(rules, args.spiders, args.flies).with_context(|| {
+        format!(
+            "--spiders {} --flies {} --grid {}×{}",
+            args.spiders, args.flies, rules.width, rules.height
+        )
+    })?;
+    if !(args.max_gib.is_finite() && args.max_gib > 0.0 && args.max_gib <= MAX_GIB) {
+        bail!(
+            "--max-gib {}: must be a number above 0 and at most {MAX_GIB}",
+            args.max_gib
+        );
+    }
     let config = ExactConfig {
         max_bytes: (args.max_gib * f64::from(1u32 << 30)) as u64,
         ..ExactConfig::default()
@@ -74,13 +110,29 @@ pub fn run(args: &ExactArgs) -> Result<()> {
             .collect::<Result<Vec<_>>>()?,
         None => Vec::new(),
     };
+    Ok(Prepared {
+        rules,
+        scenario,
+        config,
+        policies,
+    })
+}
+
+/// Runs the command.
+pub fn run(args: &ExactArgs) -> Result<()> {
+    let Prepared {
+        rules,
+        scenario,
+        config,
+        policies,
+    } = prepare(args)?;
     println!(
         "rules {}, {}×{} grid, {} spiders × {} flies, tolerance {:e}",
         args.rules, rules.width, rules.height, args.spiders, args.flies, config.tolerance
     );
     let solution = solve(&scenario, &config)?;
     println!(
-        "optimal mean episode length {:.6} (upper bound {:.6}); {} states, {} sweeps, {:.2} s, {:.1} MiB",
+        "optimal mean episode length without a step limit {:.6} (upper bound {:.6}); {} states, {} sweeps, {:.2} s, {:.1} MiB",
         solution.mean_over_resets,
         solution.mean_upper_bound,
         solution.states,
@@ -97,12 +149,16 @@ pub fn run(args: &ExactArgs) -> Result<()> {
             &config,
         )?;
         println!(
-            "{:<17} exact mean episode length {:.6} (truncated at {} steps with probability {:.4}); ratio to optimal {:.3}; {:.2} s",
+            "{:<17} exact mean episode length {:.6} (truncated at {} steps with probability {:.4}); {}; {:.2} s",
             heuristic.name(),
             value.mean_over_resets,
             rules.max_steps,
             value.unfinished,
-            value.mean_over_resets / solution.mean_over_resets,
+            ratio(
+                value.mean_over_resets,
+                value.unfinished,
+                solution.mean_over_resets
+            ),
             value.seconds
         );
     }

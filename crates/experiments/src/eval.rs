@@ -177,7 +177,9 @@ pub struct EvalPlan {
 /// `cargo xtask eval --json`, method by method, each method's cells in the
 /// order of `scenarios`. `on_cell` is called as each cell starts,
 /// `on_episode` as each episode ends (progress reporting). Fails before any
-/// episode of a cell the method cannot serve.
+/// episode of a cell the method cannot serve, and before any cell when
+/// `plan.episodes` is outside [`MIN_EPISODES`](crate::MIN_EPISODES)..=
+/// [`MAX_EPISODES`](crate::MAX_EPISODES).
 pub fn evaluate_cells(
     methods: &[Box<dyn Method>],
     scenarios: &[Scenario],
@@ -185,6 +187,8 @@ pub fn evaluate_cells(
     on_cell: &dyn Fn(&str, &Scenario),
     on_episode: &(dyn Fn() + Sync),
 ) -> Result<Vec<CellResult>, MethodError> {
+    crate::limits::check_episodes("episodes", plan.episodes)
+        .map_err(|e| MethodError::Other(e.to_string()))?;
     let mut results = Vec::with_capacity(methods.len() * scenarios.len());
     for method in methods {
         let name = method.name();

@@ -79,6 +79,9 @@ pub fn evaluate(
         episodes,
         seed,
     };
+    if let Some(threads) = threads {
+        pursuit_experiments::check_threads("threads", threads).map_err(value_err)?;
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()

@@ -52,6 +52,15 @@ pub enum Search {
     Joint,
 }
 
+/// The most sampled fly futures per candidate: every sample keeps its own
+/// generator and simulation state, so a typo such as `samples = 4000000000`
+/// would otherwise abort on the allocation of the first decision.
+pub const MAX_SAMPLES: u32 = 10_000;
+
+/// The deepest fixed horizon: beyond any step limit this workspace uses,
+/// and a simulation past the episode's end draws nothing.
+pub const MAX_DEPTH: u32 = 100_000;
+
 /// The most spiders `search = "joint"` accepts (`4^4 = 256` joint actions).
 pub const JOINT_MAX_SPIDERS: usize = 4;
 
@@ -153,6 +162,20 @@ impl RolloutConfig {
         }
         if self.samples == 0 {
             return Err(RolloutError::ZeroSamples);
+        }
+        if self.samples > MAX_SAMPLES {
+            return Err(RolloutError::TooMany {
+                key: "samples",
+                value: self.samples,
+                limit: MAX_SAMPLES,
+            });
+        }
+        if self.depth > MAX_DEPTH {
+            return Err(RolloutError::TooMany {
+                key: "depth",
+                value: self.depth,
+                limit: MAX_DEPTH,
+            });
         }
         Ok(ValidRolloutConfig(self))
     }

@@ -15,6 +15,17 @@ pub enum RolloutError {
     /// `samples = 0`.
     #[error("samples must be at least 1 (the number of sampled fly futures K), got 0")]
     ZeroSamples,
+    /// `samples` or `depth` above its limit ([`MAX_SAMPLES`](crate::MAX_SAMPLES),
+    /// [`MAX_DEPTH`](crate::MAX_DEPTH)).
+    #[error("{key} = {value} is too large: at most {limit}")]
+    TooMany {
+        /// The key.
+        key: &'static str,
+        /// The value given.
+        value: u32,
+        /// Its limit.
+        limit: u32,
+    },
     /// `search = "joint"` with more spiders than it can afford.
     #[error(
         "search = \"joint\" scores all {actions}^{spiders} joint actions and is limited to at \

@@ -70,8 +70,8 @@ mod simulate;
 mod terminal;
 
 pub use config::{
-    BasePolicy, DEFAULT_SAMPLES, Horizon, JOINT_MAX_SPIDERS, Parity, RolloutConfig, Search,
-    Terminal, ValidRolloutConfig,
+    BasePolicy, DEFAULT_SAMPLES, Horizon, JOINT_MAX_SPIDERS, MAX_DEPTH, MAX_SAMPLES, Parity,
+    RolloutConfig, Search, Terminal, ValidRolloutConfig,
 };
 pub use error::RolloutError;
 pub use planner::Rollout;

@@ -123,3 +123,36 @@ fn pruning_changes_no_decision() {
         }
     }
 }
+
+#[test]
+fn configurations_past_the_limits_are_refused_naming_the_key() {
+    let refused = |config: RolloutConfig, key: &str| {
+        let error = config.validate().unwrap_err();
+        assert!(error.to_string().starts_with(key), "{error}");
+    };
+    let base = RolloutConfig::default();
+    refused(RolloutConfig { samples: 0, ..base }, "samples");
+    refused(RolloutConfig { depth: 0, ..base }, "depth");
+    refused(
+        RolloutConfig {
+            samples: 4_000_000_000,
+            ..base
+        },
+        "samples",
+    );
+    refused(
+        RolloutConfig {
+            depth: crate::MAX_DEPTH + 1,
+            ..base
+        },
+        "depth",
+    );
+    assert!(
+        RolloutConfig {
+            samples: crate::MAX_SAMPLES,
+            ..base
+        }
+        .validate()
+        .is_ok()
+    );
+}
