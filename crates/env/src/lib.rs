@@ -25,6 +25,7 @@
 //! ```
 
 mod allocation;
+mod config_file;
 mod error;
 mod observe;
 mod policy;
@@ -35,6 +36,7 @@ mod step;
 mod transition;
 
 pub use allocation::{AllocationRule, Allocator};
+pub use config_file::{config_text_problem, read_config_file};
 pub use error::EnvError;
 pub use observe::{ObsConfig, Observer};
 pub use policy::Policy;

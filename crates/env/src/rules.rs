@@ -217,8 +217,7 @@ impl Rules {
                  TOML file"
             )));
         }
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| EnvError::Invalid(format!("reading rules file {spec}: {e}")))?;
+        let text = crate::read_config_file(path)?;
         Rules::from_toml(&text).map_err(|e| match e {
             EnvError::Toml(message) => EnvError::Toml(format!("{spec}: {message}")),
             other => EnvError::Invalid(format!("in rules file {spec}: {other}")),
@@ -406,9 +405,16 @@ mod tests {
         let file = dir.join("rules.toml");
         std::fs::write(&file, "preset = \"contact\"\nwidth = 6").unwrap();
         let spec = file.to_str().unwrap();
+        // A last line without its line break is what a cut file looks like.
+        let err = Rules::from_spec(spec).unwrap_err().to_string();
+        assert!(
+            err.contains("line break") && err.contains("rules.toml"),
+            "{err}"
+        );
+        std::fs::write(&file, "preset = \"contact\"\nwidth = 6\n").unwrap();
         let rules = Rules::from_spec(spec).unwrap();
         assert_eq!((rules.width, rules.capture_on_fly_landing), (6, true));
-        std::fs::write(&file, "colour = 3").unwrap();
+        std::fs::write(&file, "colour = 3\n").unwrap();
         let err = Rules::from_spec(spec).unwrap_err().to_string();
         assert!(
             err.contains("colour") && err.contains("rules.toml"),
