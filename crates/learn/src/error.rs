@@ -40,6 +40,15 @@ pub enum LearnError {
         /// What is wrong.
         message: String,
     },
+    /// A model folder whose files are not the ones saved together
+    /// (`checksums.toml` records other checksums, or is unreadable).
+    #[error("model folder file {}: {why}", path.display())]
+    Checksum {
+        /// The file that does not match.
+        path: PathBuf,
+        /// What is wrong.
+        why: String,
+    },
     /// Burn could not write or read the weights.
     #[error("model weights {}: {message}", path.display())]
     Weights {

@@ -50,6 +50,6 @@ pub mod mappo;
 
 pub use common::backend::Backend;
 pub use common::curve::{CurvePoint, Timing, Training};
-pub use common::folder::{OtherRules, Versions};
+pub use common::folder::{CHECKSUM_FILE, OtherRules, PARTIAL_SUFFIX, Versions};
 pub use error::LearnError;
 pub use mappo::{MappoConfig, MappoModel, MappoPolicy, ValidMappoConfig, train};

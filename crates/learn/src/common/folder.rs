@@ -2,7 +2,10 @@
 //! weights) beside `model.toml` (a [`ModelSpec`]: the training
 //! configuration and the scenario shape), so a model can be loaded without
 //! knowing how it was trained, and the rule that decides whether a model
-//! can serve a scenario.
+//! can serve a scenario. A folder is written under a temporary name and
+//! published with one rename, with the checksums of both files beside them
+//! (`checksums.toml`): it is complete or absent, and a description that no
+//! longer matches its weights is refused.
 
 use std::path::{Path, PathBuf};
 
@@ -15,8 +18,8 @@ use super::vec_env::VecEnv;
 use crate::error::LearnError;
 
 /// Version of the model-folder layout written by this crate (2: the
-/// `[versions]` table).
-pub const FORMAT: u32 = 2;
+/// `[versions]` table; 3: `checksums.toml`, parameter ids 0, 1, 2, …).
+pub const FORMAT: u32 = 3;
 
 /// Version of this crate's training semantics: observation switches and
 /// their defaults, network shapes, losses, advantage estimation, what ends
@@ -76,42 +79,194 @@ pub enum OtherRules {
 pub const WEIGHTS_FILE: &str = "model.bpk";
 /// The description file inside a model folder.
 pub const SPEC_FILE: &str = "model.toml";
+/// The checksums of the other two files, written with them: a description
+/// edited after training (another `activation` has the same shapes and
+/// would load into the same weights) or files of two different saves side
+/// by side are refused.
+pub const CHECKSUM_FILE: &str = "checksums.toml";
+/// The suffix of a model folder being written; such a folder is never
+/// loaded, and is removed by the next save of the same folder.
+pub const PARTIAL_SUFFIX: &str = ".tmp";
 
-/// Writes `spec` as `model.toml` and `net` as `model.bpk` into `dir`,
-/// creating it if needed.
+/// What `checksums.toml` holds: the SHA-256 of each file, in hex.
+#[derive(Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Checksums {
+    #[serde(rename = "model.toml")]
+    description: String,
+    #[serde(rename = "model.bpk")]
+    weights: String,
+}
+
+fn sha256(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// Gives a module's parameters the ids `0, 1, 2, …` in visiting order.
+/// Burn draws a random id for every new parameter and saves it with the
+/// weights, so two identical trainings would otherwise write different
+/// files; the ids matter only to an optimiser, and none outlives a save.
+struct SequentialIds(u64);
+
+impl burn::module::ModuleMapper for SequentialIds {
+    fn map_float<const D: usize>(
+        &mut self,
+        mut param: burn::module::Param<burn::tensor::Tensor<D>>,
+    ) -> burn::module::Param<burn::tensor::Tensor<D>> {
+        param.id = burn::module::ParamId::from(self.0);
+        self.0 += 1;
+        param
+    }
+}
+
+/// Finds the first parameter holding a NaN or an infinity.
+#[derive(Default)]
+struct NonFinite {
+    path: Vec<String>,
+    found: Option<String>,
+}
+
+impl burn::module::ModuleVisitor for NonFinite {
+    fn enter_module(&mut self, name: &str, _container_type: &str) {
+        self.path.push(name.to_owned());
+    }
+
+    fn exit_module(&mut self, _name: &str, _container_type: &str) {
+        self.path.pop();
+    }
+
+    fn visit_float<const D: usize>(
+        &mut self,
+        param: &burn::module::Param<burn::tensor::Tensor<D>>,
+    ) {
+        if self.found.is_none() {
+            let data = param.val().into_data();
+            let finite = data.iter::<f32>().all(f32::is_finite);
+            if !finite {
+                self.found = Some(self.path.join("."));
+            }
+        }
+    }
+}
+
+/// The sibling of `dir` named `dir` + `suffix`.
+fn sibling(dir: &Path, suffix: &str) -> PathBuf {
+    let mut name = dir.file_name().unwrap_or_default().to_os_string();
+    name.push(suffix);
+    dir.with_file_name(name)
+}
+
+/// Writes `spec` as `model.toml`, `net` as `model.bpk` and their checksums
+/// into `dir`, replacing what it held. The files are written into
+/// `dir.tmp` and published by renaming it to `dir`, so a process killed
+/// at any moment leaves either the previous model folder, no folder (only
+/// between the two renames of a replacement), or the new one, never a mix.
 pub(crate) fn save<M: Module>(
     dir: &Path,
     spec: &impl Serialize,
     net: &M,
 ) -> Result<(), LearnError> {
-    std::fs::create_dir_all(dir).map_err(|source| io(dir, source))?;
-    let spec_path = dir.join(SPEC_FILE);
+    if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(|source| io(parent, source))?;
+    }
+    let tmp = sibling(dir, PARTIAL_SUFFIX);
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp).map_err(|source| io(&tmp, source))?;
+    }
+    std::fs::create_dir(&tmp).map_err(|source| io(&tmp, source))?;
     let text = toml::to_string(spec).map_err(|e| LearnError::ModelToml {
-        path: spec_path.clone(),
+        path: dir.join(SPEC_FILE),
         message: e.to_string(),
     })?;
-    std::fs::write(&spec_path, text).map_err(|source| io(&spec_path, source))?;
-    let weights = dir.join(WEIGHTS_FILE);
+    let spec_path = tmp.join(SPEC_FILE);
+    std::fs::write(&spec_path, &text).map_err(|source| io(&spec_path, source))?;
+    pursuit_fault::point("model-description-written");
+    let weights = tmp.join(WEIGHTS_FILE);
     net.clone()
+        .map(&mut SequentialIds(0))
         .save_file(&weights)
         .map_err(|e| LearnError::Weights {
-            path: weights,
+            path: weights.clone(),
             message: e.to_string(),
-        })
+        })?;
+    let bytes = std::fs::read(&weights).map_err(|source| io(&weights, source))?;
+    let checksums = Checksums {
+        description: sha256(text.as_bytes()),
+        weights: sha256(&bytes),
+    };
+    let sums_path = tmp.join(CHECKSUM_FILE);
+    let sums = toml::to_string(&checksums).expect("checksums serialise");
+    std::fs::write(&sums_path, sums).map_err(|source| io(&sums_path, source))?;
+    pursuit_fault::point("model-written-unpublished");
+    if dir.exists() {
+        let old = sibling(dir, ".old");
+        if old.exists() {
+            std::fs::remove_dir_all(&old).map_err(|source| io(&old, source))?;
+        }
+        std::fs::rename(dir, &old).map_err(|source| io(dir, source))?;
+        std::fs::rename(&tmp, dir).map_err(|source| io(dir, source))?;
+        std::fs::remove_dir_all(&old).map_err(|source| io(&old, source))
+    } else {
+        std::fs::rename(&tmp, dir).map_err(|source| io(dir, source))
+    }
 }
 
-/// Loads `dir/model.bpk` into `zeros` (a module of the saved shape).
+/// Loads `dir/model.bpk` into `zeros` (a module of the saved shape), after
+/// checking both files against `checksums.toml`; weights holding a NaN or
+/// an infinity are refused.
 pub(crate) fn load_weights<M: Module>(dir: &Path, zeros: M) -> Result<M, LearnError> {
     let weights = dir.join(WEIGHTS_FILE);
     if !weights.is_file() {
         return Err(LearnError::MissingModel { path: weights });
     }
-    zeros
+    verify_checksums(dir)?;
+    let net = zeros
         .try_load_file(&weights)
         .map_err(|e| LearnError::Weights {
-            path: weights,
+            path: weights.clone(),
             message: e.to_string(),
-        })
+        })?;
+    let mut check = NonFinite::default();
+    net.visit(&mut check);
+    if let Some(param) = check.found {
+        return Err(LearnError::Weights {
+            path: weights,
+            message: format!("parameter {param} holds a NaN or an infinity"),
+        });
+    }
+    Ok(net)
+}
+
+fn verify_checksums(dir: &Path) -> Result<(), LearnError> {
+    let path = dir.join(CHECKSUM_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|source| missing_or_io(&path, source))?;
+    let recorded: Checksums = toml::from_str(&text).map_err(|e| LearnError::Checksum {
+        path: path.clone(),
+        why: e.to_string(),
+    })?;
+    for (file, sum) in [
+        (SPEC_FILE, &recorded.description),
+        (WEIGHTS_FILE, &recorded.weights),
+    ] {
+        let file_path = dir.join(file);
+        let bytes =
+            std::fs::read(&file_path).map_err(|source| missing_or_io(&file_path, source))?;
+        if sha256(&bytes) != *sum {
+            return Err(LearnError::Checksum {
+                path: file_path,
+                why: format!(
+                    "it is not the file saved with this model ({CHECKSUM_FILE} records another \
+                     SHA-256): edited by hand, or left from another save; a description that \
+                     does not match the weights would play another network, so train it again"
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// What a model folder's `model.toml` holds: enough to rebuild a learner's
@@ -287,7 +442,14 @@ impl<C: LearnerParams> ModelSpec<C> {
         let text = std::fs::read_to_string(&path).map_err(|source| missing_or_io(&path, source))?;
         let spec: ModelSpec<C> = toml::from_str(&text).map_err(|e| LearnError::ModelToml {
             path: path.clone(),
-            message: e.to_string(),
+            message: match made_by(&text) {
+                Some(other) if other != C::LEARNER => format!(
+                    "this is a {other} model, not a {} one: load it as {other} (`--method {}`)",
+                    C::LEARNER,
+                    other.to_lowercase()
+                ),
+                _ => e.to_string(),
+            },
         })?;
         if spec.format != FORMAT {
             return Err(LearnError::ModelToml {
@@ -318,6 +480,20 @@ impl<C: LearnerParams> ModelSpec<C> {
         }
         spec.config.validate()?;
         Ok(spec)
+    }
+}
+
+/// The learner whose keys a description's `[config]` has, if it parses
+/// as TOML at all: the one key each learner has and the other lacks.
+fn made_by(text: &str) -> Option<&'static str> {
+    let table: toml::Table = toml::from_str(text).ok()?;
+    let config = table.get("config")?.as_table()?;
+    if config.contains_key("actor_hidden") {
+        Some("MAPPO")
+    } else if config.contains_key("buffer_size") {
+        Some("DQN")
+    } else {
+        None
     }
 }
 

@@ -87,3 +87,12 @@ fn a_model_of_other_versions_or_inconsistent_slots_is_refused() {
     trained(Some(5)).save(&dir).unwrap();
     support::assert_edited_descriptions_are_refused(&dir, |dir| DqnModel::load(dir).map(drop));
 }
+
+#[test]
+fn a_dqn_model_loaded_as_mappo_names_its_learner() {
+    let dir = temp_dir("as-mappo");
+    trained(None).save(&dir).unwrap();
+    let error = pursuit_learn::mappo::MappoModel::load(&dir).unwrap_err();
+    assert!(error.to_string().contains("this is a DQN model"), "{error}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -93,3 +93,26 @@ fn a_model_of_other_versions_or_inconsistent_slots_is_refused() {
     trained(Some(5)).save(&dir).unwrap();
     support::assert_edited_descriptions_are_refused(&dir, |dir| MappoModel::load(dir).map(drop));
 }
+
+#[test]
+fn weights_holding_a_nan_are_refused_and_a_save_leaves_one_folder() {
+    let mut model = trained(None);
+    let dir = temp_dir("nan");
+    // Saving twice replaces the folder and leaves nothing beside it.
+    model.save(&dir).unwrap();
+    model.save(&dir).unwrap();
+    let parent = dir.parent().unwrap();
+    let name = dir.file_name().unwrap().to_string_lossy().into_owned();
+    let beside: Vec<String> = std::fs::read_dir(parent)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(&name) && *n != name)
+        .collect();
+    assert!(beside.is_empty(), "{beside:?}");
+    let layer = &mut model.net.critic.layers[0];
+    layer.weight = burn::module::Param::from_tensor(layer.weight.val().mul_scalar(f32::NAN));
+    model.save(&dir).unwrap();
+    let error = MappoModel::load(&dir).unwrap_err();
+    assert!(error.to_string().contains("NaN"), "{error}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -192,6 +192,21 @@ pub fn assert_edited_descriptions_are_refused(
         |t| t.replace(&learn, "learn = 0"),
         "versions",
     );
+    // Another activation keeps every shape, so the weights would load into
+    // it: the checksums recorded at saving catch it.
+    assert_edited_description_is_refused(
+        dir,
+        &load,
+        |text| {
+            let (tanh, relu) = ("activation = \"tanh\"", "activation = \"relu\"");
+            if text.contains(tanh) {
+                text.replacen(tanh, relu, 1)
+            } else {
+                text.replacen(relu, tanh, 1)
+            }
+        },
+        "not the file saved with this model",
+    );
     // The top-level count comes first in the file, `[config.obs]`'s later.
     assert_edited_description_is_refused(
         dir,
