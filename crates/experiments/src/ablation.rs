@@ -163,9 +163,8 @@ impl AblationConfig {
                 format!("{:?} is listed twice", dup.1.name()),
             ));
         }
-        if self.episodes == 0 {
-            return Err(invalid("episodes", "must be at least 1".into()));
-        }
+        crate::limits::check_episodes("episodes", self.episodes)?;
+        crate::limits::check_threads("threads", self.threads)?;
         TrainingConfig {
             seeds: self.seeds.clone(),
             ..TrainingConfig::default()

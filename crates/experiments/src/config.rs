@@ -173,13 +173,26 @@ impl ExperimentConfig {
         if self.methods.is_empty() {
             return Err(invalid("methods", "the list is empty"));
         }
-        if self.episodes == 0 {
-            return Err(invalid("episodes", "must be at least 1"));
+        crate::limits::check_episodes("episodes", self.episodes)?;
+        crate::limits::check_threads("threads", self.threads)?;
+        for (key, counts) in [("spiders", &self.spiders), ("flies", &self.flies)] {
+            if let Some(i) = (1..counts.len()).find(|&i| counts[..i].contains(&counts[i])) {
+                return Err(invalid(key, &format!("{} is listed twice", counts[i])));
+            }
         }
         if let Some(dup) = first_duplicate(&self.methods) {
             return Err(invalid("methods", &format!("{dup:?} is listed twice")));
         }
         self.training.check()?;
+        if self.training.models.is_some()
+            && !self.methods.iter().any(|m| LEARNED.contains(&m.as_str()))
+        {
+            return Err(invalid(
+                "training.models",
+                "models are read only by the learned methods (mappo, dqn), and none is among the \
+                 methods",
+            ));
+        }
         if self.statistics.resamples == 0 {
             return Err(invalid("statistics.resamples", "must be at least 1"));
         }
@@ -227,6 +240,18 @@ impl ExperimentConfig {
             trainings: Vec::new(),
         })
     }
+}
+
+/// The top-level keys that `text` (a configuration file of `C`) leaves at
+/// their defaults, in the order of the defaults: what a file cut short at a
+/// line break, or written to rely on them, gets without stating.
+pub fn unstated_keys<C: Default + Serialize>(text: &str) -> Vec<String> {
+    let stated: toml::Table = toml::from_str(text).unwrap_or_default();
+    let all = toml::Table::try_from(C::default()).expect("defaults serialise");
+    all.keys()
+        .filter(|key| !stated.contains_key(*key))
+        .cloned()
+        .collect()
 }
 
 fn first_duplicate(names: &[String]) -> Option<&String> {
@@ -325,6 +350,11 @@ mod tests {
     fn bad_configurations_name_the_key() {
         assert!(error("episodez = 3").contains("episodez"));
         assert!(error("episodes = 0").contains("`episodes`"));
+        assert!(error("episodes = 1").contains("`episodes`"));
+        assert!(error("episodes = 4000000000").contains("`episodes`"));
+        assert!(error("threads = 100000").contains("`threads`"));
+        assert!(error("spiders = [1, 1]").contains("`spiders`"));
+        assert!(error("flies = [2, 3, 2]").contains("`flies`"));
         assert!(error("spiders = []").contains("`spiders`"));
         assert!(error("methods = [\"closest\", \"greedy\"]").contains("greedy"));
         assert!(error("methods = [\"closest\", \"closest\"]").contains("twice"));
@@ -336,6 +366,18 @@ mod tests {
         assert!(error("[training]\nseeds = [1, 2, 1]").contains("twice"));
         assert!(error("[training]\nseed = 1").contains("seed"));
         assert!(error("[statistics]\nresamples = 0").contains("`statistics.resamples`"));
+    }
+
+    #[test]
+    fn unstated_keys_are_listed_and_models_need_a_learned_method() {
+        let unstated = unstated_keys::<ExperimentConfig>("name = \"x\"\nspiders = [1]\n");
+        assert!(unstated.contains(&"flies".to_owned()), "{unstated:?}");
+        assert!(!unstated.contains(&"spiders".to_owned()));
+        assert!(!unstated.contains(&"name".to_owned()));
+        assert!(
+            error("methods = [\"closest\"]\n[training]\nmodels = \"runs/x\"")
+                .contains("`training.models`")
+        );
     }
 
     #[test]

@@ -87,6 +87,7 @@ pub fn write_fig2(
         }
         let figure = fig2(spec, &drawn, experiment, results, summaries);
         let stem = dir.join(spec.stem);
+        pursuit_fault::point("figure");
         write_both(&figure, &stem).map_err(|e| OutputError::Figure {
             path: stem.clone(),
             why: e.to_string(),
@@ -188,6 +189,7 @@ pub fn write_profile(
         panel_size: (720, 420),
     };
     let stem = dir.join("profile");
+    pursuit_fault::point("figure");
     write_both(&figure, &stem).map_err(|e| OutputError::Figure {
         path: stem.clone(),
         why: e.to_string(),

@@ -154,6 +154,14 @@ pub fn model_folders_at(
             path.display()
         )));
     }
+    if path.join(crate::INCOMPLETE_FILE).is_file() {
+        return Err(MethodError::Other(format!(
+            "{} is incomplete (it holds {}): the run writing it is still going or was \
+             interrupted, and its models are not served; run it again to complete it",
+            path.display(),
+            crate::INCOMPLETE_FILE
+        )));
+    }
     let root = [
         path.join("models").join(learner.name()),
         path.join(learner.name()),
@@ -175,6 +183,11 @@ pub fn model_folders_at(
 }
 
 fn collect(dir: &Path, checkpoint: Checkpoint, found: &mut Vec<PathBuf>) -> std::io::Result<()> {
+    // A folder still being written, or whose writer was killed, serves
+    // nothing: its models may be a training's intermediate best.
+    if dir.join(crate::INCOMPLETE_FILE).is_file() {
+        return Ok(());
+    }
     // A training folder holds the best model (`model/`, served by default)
     // beside the last (`last/`).
     let chosen = dir.join(checkpoint.dir());
@@ -189,6 +202,13 @@ fn collect(dir: &Path, checkpoint: Checkpoint, found: &mut Vec<PathBuf>) -> std:
     if dir.is_dir() {
         for entry in std::fs::read_dir(dir)? {
             let entry = entry?;
+            // A model folder still being written (or the previous one
+            // being replaced) is never served.
+            let name = entry.file_name();
+            let name = name.to_string_lossy();
+            if name.ends_with(pursuit_learn::PARTIAL_SUFFIX) || name.ends_with(".old") {
+                continue;
+            }
             if entry.file_type()?.is_dir() {
                 collect(&entry.path(), checkpoint, found)?;
             }

@@ -212,6 +212,22 @@ pub fn train_learned(
         return Ok(Vec::new());
     }
     if let Some(models) = &config.training.models {
+        // The models of an interrupted run are not served, unless they are
+        // this run's own folder (evaluating again what it trained).
+        let own = |a: &std::path::Path, b: &std::path::Path| {
+            a.canonicalize()
+                .ok()
+                .is_some_and(|a| b.canonicalize().ok() == Some(a))
+        };
+        if models.join(crate::INCOMPLETE_FILE).is_file() && !own(models, &config.out) {
+            return Err(MethodError::Other(format!(
+                "{} is incomplete (it holds {}): the run writing it is still going or was \
+                 interrupted, and its models are not served; run it again to complete it",
+                models.display(),
+                crate::INCOMPLETE_FILE
+            ))
+            .into());
+        }
         for name in learned {
             let learner = Learner::from_name(&name).expect("a learned method's name");
             let mut runs = Vec::new();

@@ -16,6 +16,8 @@ mod eval;
 mod figures;
 mod learned;
 mod learners;
+mod limits;
+mod lock;
 mod markdown;
 mod marl_eval;
 mod method;
@@ -31,7 +33,9 @@ pub use ablation::{
     ablation_jobs, run_ablation, variant_name, write_ablation,
 };
 pub use bootstrap::{Bootstrap, Interval, iqm, probability_lower, share_above};
-pub use config::{ConfigError, Experiment, ExperimentConfig, MethodRun, OptimumConfig};
+pub use config::{
+    ConfigError, Experiment, ExperimentConfig, MethodRun, OptimumConfig, unstated_keys,
+};
 pub use eval::{
     CellResult, EpisodeResult, EvalPlan, StepView, Summary, episode_rngs, episode_seed, evaluate,
     evaluate_cells, run_episode, run_episode_observed,
@@ -42,6 +46,11 @@ pub use learned::{
 pub use learners::{
     CellTraining, LEARNED, Layout, LearnersError, TrainingConfig, TrainingJob, cell_dir, seed_dir,
     train_learned, training_jobs,
+};
+pub use limits::{MAX_EPISODES, MAX_THREADS, MIN_EPISODES, check_episodes, check_threads};
+pub use lock::{
+    FolderLock, INCOMPLETE_FILE, LOCK_FILE, LockError, is_partial, lock_folder, mark_complete,
+    mark_incomplete, remove_partial,
 };
 pub use markdown::markdown;
 pub use marl_eval::{ENV as MARL_EVAL_ENV, export as marl_eval_export};

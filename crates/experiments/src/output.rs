@@ -35,15 +35,20 @@ pub enum OutputError {
     },
 }
 
-/// Writes `contents` to `path` atomically: into a temporary file beside it,
-/// then renamed over it, so a reader never sees half a file.
+/// Writes `contents` to `path` atomically: into a temporary file beside it
+/// (`<name>.tmp`), then renamed over it, so a reader never sees half a file.
 pub(crate) fn write(path: PathBuf, contents: &str) -> Result<(), OutputError> {
-    let mut tmp = path.clone().into_os_string();
+    write_atomic(&path, contents.as_bytes()).map_err(|source| OutputError::Io { path, source })
+}
+
+/// [`write`] for any bytes, with the I/O error alone.
+pub(crate) fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
     let tmp = PathBuf::from(tmp);
-    fs::write(&tmp, contents)
-        .and_then(|()| fs::rename(&tmp, &path))
-        .map_err(|source| OutputError::Io { path, source })
+    fs::write(&tmp, contents)?;
+    pursuit_fault::point("file-written-unrenamed");
+    fs::rename(&tmp, path)
 }
 
 /// The run's episodes in the layout of InstaDeep's marl-eval tools.

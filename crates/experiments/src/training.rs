@@ -30,6 +30,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::learned::{LearnedModel, Learner};
+use crate::output::write_atomic;
 
 /// What to train on a cell.
 #[derive(Clone, Debug, PartialEq)]
@@ -200,7 +201,13 @@ pub fn train_cell(
     if train_path.exists() {
         fs::remove_file(&train_path).map_err(|source| io(&train_path, source))?;
     }
+    // Until the description is written, nothing in the folder is served.
+    crate::lock::mark_incomplete(dir, "a training").map_err(|source| io(dir, source))?;
     let start = Instant::now();
+    let progress = &mut |point: &CurvePoint| {
+        pursuit_fault::point("training-update");
+        progress(point);
+    };
     let (model, last, best_step, steps_per_fly_count, curve) = match &spec.learner {
         LearnerConfig::Mappo(config) => {
             let t = mappo::train(config, spec.scenario, spec.seed, progress)?;
@@ -226,12 +233,11 @@ pub fn train_cell(
         timing: curve.last().map(|p| p.timing).unwrap_or_default(),
     };
     let timing_path = dir.join(TIMING_FILE);
-    fs::write(
-        &timing_path,
-        serde_json::to_string_pretty(&timing).expect("timings serialise"),
-    )
-    .map_err(|source| io(&timing_path, source))?;
-    fs::write(&train_path, description).map_err(|source| io(&train_path, source))?;
+    let timing = serde_json::to_string_pretty(&timing).expect("timings serialise");
+    write_atomic(&timing_path, timing.as_bytes()).map_err(|source| io(&timing_path, source))?;
+    pursuit_fault::point("training-written-undescribed");
+    write_atomic(&train_path, description.as_bytes()).map_err(|source| io(&train_path, source))?;
+    crate::lock::mark_complete(dir).map_err(|source| io(dir, source))?;
     Ok(Trained {
         model,
         best_step,
@@ -253,13 +259,23 @@ struct TimingFile {
     timing: Timing,
 }
 
-/// The training in `dir`, if it is complete and described exactly as `description`.
+/// The training in `dir`, if it is complete and described exactly as
+/// `description`. A described folder whose files do not read back (a model
+/// folder of another format, files that fail their checksums) is trained
+/// again: that is how a rerun repairs a damaged folder.
 fn reuse(dir: &Path, spec: &TrainSpec, description: &str) -> Result<Option<Trained>, TrainError> {
     let train_path = dir.join(TRAIN_FILE);
     match fs::read_to_string(&train_path) {
         Ok(existing) if existing == description => {}
         _ => return Ok(None),
     }
+    if dir.join(crate::INCOMPLETE_FILE).exists() {
+        return Ok(None);
+    }
+    Ok(read_trained(dir, spec).ok())
+}
+
+fn read_trained(dir: &Path, spec: &TrainSpec) -> Result<Trained, TrainError> {
     let timing_path = dir.join(TIMING_FILE);
     let timing: TimingFile = fs::read_to_string(&timing_path)
         .map_err(|source| io(&timing_path, source))
@@ -272,7 +288,7 @@ fn reuse(dir: &Path, spec: &TrainSpec, description: &str) -> Result<Option<Train
     let curve = read_curve(&dir.join(CURVE_FILE))?;
     let model = LearnedModel::load(spec.learner.learner(), &dir.join(MODEL_DIR))?;
     let last = LearnedModel::load(spec.learner.learner(), &dir.join(LAST_DIR))?;
-    Ok(Some(Trained {
+    Ok(Trained {
         model,
         best_step: timing.best_step,
         last,
@@ -280,7 +296,7 @@ fn reuse(dir: &Path, spec: &TrainSpec, description: &str) -> Result<Option<Train
         curve,
         wall_seconds: timing.wall_seconds,
         reused: true,
-    }))
+    })
 }
 
 /// One row of `curve.csv`: a [`CurvePoint`] flattened.
@@ -350,11 +366,12 @@ pub fn write_curve(path: &Path, curve: &[CurvePoint]) -> Result<(), TrainError> 
         path: path.to_owned(),
         source,
     };
-    let mut writer = csv::Writer::from_path(path).map_err(csv_error)?;
+    let mut writer = csv::Writer::from_writer(Vec::new());
     for point in curve {
         writer.serialize(CurveRow::from(point)).map_err(csv_error)?;
     }
-    writer.flush().map_err(|source| io(path, source))
+    let bytes = writer.into_inner().map_err(|e| io(path, e.into_error()))?;
+    write_atomic(path, &bytes).map_err(|source| io(path, source))
 }
 
 /// Reads a learning curve written by [`write_curve`]; a curve without

@@ -658,9 +658,9 @@ fn a_training_folder_keeps_the_best_and_the_last_model_under_its_versions() {
         error.contains("curve.csv") && error.contains("no rows"),
         "{error}"
     );
-    let error = train_cell(&dir, &spec, &mut |_| {})
-        .unwrap_err()
-        .to_string();
-    assert!(error.contains("no rows"), "{error}");
+    // A folder that does not read back is trained again: a rerun repairs it.
+    let repaired = train_cell(&dir, &spec, &mut |_| {}).unwrap();
+    assert!(!repaired.reused);
+    assert_eq!(read_curve(&curve).unwrap().len(), repaired.curve.len());
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -51,33 +51,57 @@ pub fn svg_string(figure: &Figure) -> Result<String, PlotError> {
     Ok(svg)
 }
 
-/// Writes `figure` as an SVG file at `path`, replacing any file there.
+/// Writes `figure` as an SVG file at `path`, replacing any file there. The
+/// file is written beside it under a temporary name ([`PARTIAL_SVG`]) and
+/// renamed into place, so a crash never leaves a half-written figure.
 pub fn write_svg(figure: &Figure, path: &Path) -> Result<(), PlotError> {
     let svg = svg_string(figure)?;
-    std::fs::write(path, svg).map_err(|source| PlotError::Io {
+    let io = |source| PlotError::Io {
         path: path.to_owned(),
         source,
-    })
+    };
+    let tmp = partial(path, PARTIAL_SVG);
+    std::fs::write(&tmp, svg).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(io)
+}
+
+/// The suffix of an SVG being written (`fig.svg` is written as `fig.svg.tmp`).
+pub const PARTIAL_SVG: &str = ".tmp";
+/// The suffix of a PNG being written (`fig.png` is written as
+/// `fig.png.tmp.png`: the encoder picks the format by the extension).
+pub const PARTIAL_PNG: &str = ".tmp.png";
+
+fn partial(path: &Path, suffix: &str) -> std::path::PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(suffix);
+    name.into()
 }
 
 /// Writes `figure` as a PNG file at `path`, [`pixel_size`] pixels large, replacing any file
-/// there.
+/// there; like [`write_svg`], under a temporary name first ([`PARTIAL_PNG`]).
 pub fn write_png(figure: &Figure, path: &Path) -> Result<(), PlotError> {
     let plan = laid_out(figure)?;
+    let tmp = partial(path, PARTIAL_PNG);
     // The PNG encoder reports a missing folder or a read-only file only as an image error;
     // creating the file first names the real cause.
-    std::fs::File::create(path).map_err(|source| PlotError::Io {
+    std::fs::File::create(&tmp).map_err(|source| PlotError::Io {
         path: path.to_owned(),
         source,
     })?;
-    let root = BitMapBackend::new(path, plan.size).into_drawing_area();
-    render::draw(&root, &plan).map_err(|message| {
-        // Leave no empty or half-written file behind to be mistaken for a figure.
-        let _ = std::fs::remove_file(path);
-        PlotError::Backend {
-            target: path.display().to_string(),
-            message,
-        }
+    {
+        let root = BitMapBackend::new(&tmp, plan.size).into_drawing_area();
+        render::draw(&root, &plan).map_err(|message| {
+            // Leave no empty or half-written file behind to be mistaken for a figure.
+            let _ = std::fs::remove_file(&tmp);
+            PlotError::Backend {
+                target: path.display().to_string(),
+                message,
+            }
+        })?;
+    }
+    std::fs::rename(&tmp, path).map_err(|source| PlotError::Io {
+        path: path.to_owned(),
+        source,
     })
 }
 

@@ -73,7 +73,10 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), ReplayError> {
         std::fs::create_dir_all(parent).map_err(io)?;
     }
     let mut temporary = path.as_os_str().to_owned();
-    temporary.push(format!(".tmp-{}", std::process::id()));
+    // The suffix every partial file of a run folder has, so that the next
+    // run into the folder removes what a killed one left
+    // (`pursuit_experiments::remove_partial`).
+    temporary.push(".tmp");
     let temporary = PathBuf::from(temporary);
     std::fs::write(&temporary, contents).map_err(io)?;
     std::fs::rename(&temporary, path).map_err(io)
