@@ -8,7 +8,8 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use pursuit_experiments::{
-    AblationConfig, Progress, TrainProgress, Trained, ablation_jobs, run_ablation, write_ablation,
+    Ablation, AblationConfig, Progress, TrainProgress, Trained, ablation_jobs, lock_folder,
+    run_ablation, unstated_keys, write_ablation,
 };
 use pursuit_learn::CurvePoint;
 
@@ -21,10 +22,10 @@ pub struct AblationArgs {
     /// Training budget per variant in environment steps.
     #[arg(long)]
     steps: Option<u64>,
-    /// Evaluation episodes per method.
+    /// Evaluation episodes per method (2 to 1,000,000).
     #[arg(long)]
     episodes: Option<u64>,
-    /// Worker threads (0: every core). Results do not depend on it.
+    /// Worker threads (0: every core). Results do not depend on it. At most 1,024.
     #[arg(long)]
     threads: Option<usize>,
     /// The run folder.
@@ -33,6 +34,9 @@ pub struct AblationArgs {
     /// Training seeds, comma-separated (each variant is trained once per seed).
     #[arg(long, value_delimiter = ',')]
     seeds: Option<Vec<u64>>,
+    /// Not a flag: the fuzz harness checks configurations without printing.
+    #[arg(skip)]
+    pub quiet: bool,
 }
 
 /// One bar per variant's training, then one over evaluation episodes.
@@ -71,14 +75,22 @@ impl TrainProgress for Bars {
     }
 }
 
-/// Runs the command.
-pub fn run(args: &AblationArgs) -> Result<()> {
+/// Checks every flag and the configuration; runs nothing and writes nothing.
+pub fn prepare(args: &AblationArgs) -> Result<(AblationConfig, Ablation)> {
     let mut config = match &args.config {
         Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading configuration {}", path.display()))?;
-            AblationConfig::from_toml(&text)
-                .with_context(|| format!("in configuration {}", path.display()))?
+            let text = pursuit_env::read_config_file(path).context("--config")?;
+            let config = AblationConfig::from_toml(&text)
+                .with_context(|| format!("--config {}", path.display()))?;
+            let unstated = unstated_keys::<AblationConfig>(&text);
+            if !unstated.is_empty() && !args.quiet {
+                println!(
+                    "{} leaves at their defaults: {}",
+                    path.display(),
+                    unstated.join(", ")
+                );
+            }
+            config
         }
         None => AblationConfig::default(),
     };
@@ -90,6 +102,15 @@ pub fn run(args: &AblationArgs) -> Result<()> {
         config.seeds = seeds.clone();
     }
     let ablation = config.validate()?;
+    Ok((config, ablation))
+}
+
+/// Runs the command.
+pub fn run(args: &AblationArgs) -> Result<()> {
+    let (config, ablation) = prepare(args)?;
+    // Before any training: the folder is writable and no other run writes it.
+    let lock = lock_folder(&config.out).context("--out")?;
+    lock.mark_incomplete("a `cargo xtask ablation` run")?;
     let multi = MultiProgress::new();
     let style = ProgressStyle::with_template(
         "{prefix:>15} [{bar:30}] {human_pos}/{human_len} {msg} ({elapsed})",
@@ -131,6 +152,7 @@ pub fn run(args: &AblationArgs) -> Result<()> {
             s.reward.format(2)
         );
     }
+    lock.complete()?;
     println!("wrote {}:", config.out.display());
     for file in &files {
         println!("  {}", file.display());

@@ -4,11 +4,14 @@ use std::io::Write;
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pursuit_env::Scenario;
-use pursuit_experiments::{CellResult, EvalPlan, MethodParams, evaluate_cells, method_by_name};
+use pursuit_experiments::{
+    CellResult, EvalPlan, Learner, Method, MethodParams, check_episodes, check_threads,
+    evaluate_cells, method_by_name,
+};
 use pursuit_learn::OtherRules;
 use pursuit_learn::mappo::Sampling;
 use pursuit_reward::{RewardConfig, Scheme};
@@ -33,7 +36,7 @@ pub struct EvalArgs {
     /// Fly counts: `10`, `1,5`, `1-10`.
     #[arg(long, default_value = "10")]
     flies: String,
-    /// Episodes per cell.
+    /// Episodes per cell (2 to 1,000,000).
     #[arg(long, default_value_t = 1000)]
     episodes: u64,
     /// Evaluation seed: equal seeds give every method the same initial states.
@@ -42,7 +45,7 @@ pub struct EvalArgs {
     /// The reward scheme that scores episodes (mean_reward).
     #[arg(long, default_value = "hungarian", value_parser = cli::scheme)]
     reward: Scheme,
-    /// Worker threads (default: all cores). Results do not depend on it.
+    /// Worker threads (default: all cores). Results do not depend on it. At most 1,024.
     #[arg(long)]
     threads: Option<usize>,
     /// Model folders for learned methods (mappo, dqn): a folder holding
@@ -98,48 +101,99 @@ impl RolloutArgs {
         config.search = self.search.unwrap_or(config.search);
         config
     }
+
+    /// The flags given, as written on the command line.
+    fn given(&self) -> Vec<&'static str> {
+        let flags = [
+            (self.depth.is_some(), "--depth"),
+            (self.samples.is_some(), "--samples"),
+            (self.base.is_some(), "--base"),
+            (self.horizon.is_some(), "--horizon"),
+            (self.search.is_some(), "--search"),
+        ];
+        flags.into_iter().filter(|f| f.0).map(|f| f.1).collect()
+    }
+
+    /// The method parameters with these flags applied, checked before any
+    /// work: a flag that no method of `methods` reads is an error (it would
+    /// be ignored without a word), and so are values the planner refuses.
+    pub fn params(&self, methods: &[&str]) -> Result<MethodParams> {
+        let given = self.given();
+        let rollout = self.apply(RolloutConfig::default());
+        if !given.is_empty() {
+            if !methods.iter().any(|m| m.starts_with("rollout")) {
+                bail!(
+                    "{} applies only to --method rollout or rollout-joint, and the methods are {}",
+                    given.join(", "),
+                    methods.join(",")
+                );
+            }
+            rollout
+                .validate()
+                .with_context(|| format!("{} (rollout)", given.join(", ")))?;
+        }
+        Ok(MethodParams {
+            rollout,
+            ..MethodParams::default()
+        })
+    }
 }
 
-/// Runs the command.
-pub fn run(args: &EvalArgs) -> Result<()> {
-    let rules = cli::rules(&args.rules)?;
+/// Refuses `--model` when no method would read it.
+pub fn check_models_used(models: &[PathBuf], methods: &[&str]) -> Result<()> {
+    if !models.is_empty() && !methods.iter().any(|m| Learner::from_name(m).is_some()) {
+        bail!(
+            "--model is read only by the learned methods (mappo, dqn), and the methods are {}",
+            methods.join(",")
+        );
+    }
+    Ok(())
+}
+
+/// Everything `eval` checks and builds before the first episode.
+pub struct Prepared {
+    methods: Vec<Box<dyn Method>>,
+    scenarios: Vec<Scenario>,
+    plan: EvalPlan,
+}
+
+/// Checks every flag and builds the methods and cells; runs nothing.
+pub fn prepare(args: &EvalArgs) -> Result<Prepared> {
+    let rules = cli::rules(&args.rules).context("--rules")?;
     let spiders = cli::counts(&args.spiders).context("--spiders")?;
     let flies = cli::counts(&args.flies).context("--flies")?;
-    let params = MethodParams {
-        rollout: args.rollout.apply(RolloutConfig::default()),
-        ..MethodParams::default()
-    };
+    check_episodes("--episodes", args.episodes)?;
+    if let Some(threads) = args.threads {
+        check_threads("--threads", threads)?;
+    }
+    let names: Vec<&str> = args.method.split(',').map(str::trim).collect();
+    if let Some(i) = (1..names.len()).find(|&i| names[..i].contains(&names[i])) {
+        bail!("--method {:?}: {} is listed twice", args.method, names[i]);
+    }
+    let params = args.rollout.params(&names)?;
+    check_models_used(&args.model, &names)?;
     let sampling = if args.stochastic {
         Sampling::Stochastic
     } else {
         Sampling::Greedy
     };
-    let methods = args
-        .method
-        .split(',')
-        .map(|name| {
-            let other_rules = if args.allow_other_rules {
-                OtherRules::Allow
-            } else {
-                OtherRules::Refuse
-            };
-            method_by_name(name.trim(), &params, &args.model, sampling, other_rules)
-        })
+    let other_rules = if args.allow_other_rules {
+        OtherRules::Allow
+    } else {
+        OtherRules::Refuse
+    };
+    let methods = names
+        .iter()
+        .map(|name| method_by_name(name, &params, &args.model, sampling, other_rules))
         .collect::<Result<Vec<_>, _>>()
         .context("--method (learned methods take their models from --model PATH)")?;
     let mut scenarios = Vec::new();
     for &n in &spiders {
         for &m in &flies {
             scenarios.push(
-                Scenario::new(rules, n, m).with_context(|| format!("{n} spiders × {m} flies"))?,
+                Scenario::new(rules, n, m).with_context(|| format!("--spiders {n} --flies {m}"))?,
             );
         }
-    }
-    if let Some(threads) = args.threads {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build_global()
-            .context("--threads")?;
     }
     let plan = EvalPlan {
         rules: args.rules.clone(),
@@ -147,6 +201,26 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         episodes: args.episodes,
         seed: args.seed,
     };
+    Ok(Prepared {
+        methods,
+        scenarios,
+        plan,
+    })
+}
+
+/// Runs the command.
+pub fn run(args: &EvalArgs) -> Result<()> {
+    let Prepared {
+        methods,
+        scenarios,
+        plan,
+    } = prepare(args)?;
+    if let Some(threads) = args.threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build_global()
+            .context("--threads")?;
+    }
     let total = args.episodes * (scenarios.len() * methods.len()) as u64;
     let bar = ProgressBar::new(total).with_style(
         ProgressStyle::with_template(

@@ -5,12 +5,12 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pursuit_experiments::{
-    CellResult, Checkpoint, Experiment, ExperimentConfig, Progress, TrainProgress, Trained, run,
-    train_learned, training_jobs, write_run,
+    CellResult, Checkpoint, Experiment, ExperimentConfig, LEARNED, Progress, TrainProgress,
+    Trained, lock_folder, run, train_learned, training_jobs, unstated_keys, write_run,
 };
 use pursuit_learn::CurvePoint;
 
@@ -31,13 +31,13 @@ pub struct ExperimentsArgs {
     /// Fly counts: `10`, `1,5`, `1-10`.
     #[arg(long)]
     flies: Option<String>,
-    /// Episodes per cell and method.
+    /// Episodes per cell and method (2 to 1,000,000).
     #[arg(long)]
     episodes: Option<u64>,
     /// Evaluation seed.
     #[arg(long)]
     seed: Option<u64>,
-    /// Worker threads (0: every core). Results do not depend on it.
+    /// Worker threads (0: every core). Results do not depend on it. At most 1,024.
     #[arg(long)]
     threads: Option<usize>,
     /// The run folder.
@@ -54,6 +54,9 @@ pub struct ExperimentsArgs {
     /// early-stopping criterion) or `last`.
     #[arg(long, value_parser = checkpoint)]
     checkpoint: Option<Checkpoint>,
+    /// Not a flag: the fuzz harness checks configurations without printing.
+    #[arg(skip)]
+    pub quiet: bool,
 }
 
 fn checkpoint(text: &str) -> Result<Checkpoint, String> {
@@ -68,10 +71,18 @@ impl ExperimentsArgs {
     fn config(&self) -> Result<ExperimentConfig> {
         let mut config = match &self.config {
             Some(path) => {
-                let text = std::fs::read_to_string(path)
-                    .with_context(|| format!("reading configuration {}", path.display()))?;
-                ExperimentConfig::from_toml(&text)
-                    .with_context(|| format!("in configuration {}", path.display()))?
+                let text = pursuit_env::read_config_file(path).context("--config")?;
+                let config = ExperimentConfig::from_toml(&text)
+                    .with_context(|| format!("--config {}", path.display()))?;
+                let unstated = unstated_keys::<ExperimentConfig>(&text);
+                if !unstated.is_empty() && !self.quiet {
+                    println!(
+                        "{} leaves at their defaults: {}",
+                        path.display(),
+                        unstated.join(", ")
+                    );
+                }
+                config
             }
             None => ExperimentConfig::default(),
         };
@@ -196,10 +207,26 @@ fn train(experiment: &mut Experiment) -> Result<()> {
     Ok(())
 }
 
+/// Checks every flag and the configuration and builds the methods; runs
+/// nothing and writes nothing.
+pub fn prepare(args: &ExperimentsArgs) -> Result<Experiment> {
+    let config = args.config()?;
+    if args.models.is_some() && !config.methods.iter().any(|m| LEARNED.contains(&m.as_str())) {
+        bail!(
+            "--models is read only by the learned methods (mappo, dqn), and the methods are {}",
+            config.methods.join(",")
+        );
+    }
+    Ok(config.validate()?)
+}
+
 /// Runs the command.
 pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
-    let config = args.config()?;
-    let mut experiment = config.validate()?;
+    let mut experiment = prepare(args)?;
+    let config = experiment.config.clone();
+    // Before any work: the folder is writable and no other run writes it.
+    let lock = lock_folder(&config.out).context("--out")?;
+    lock.mark_incomplete("a `cargo xtask experiments` run")?;
     train(&mut experiment)?;
     let total_cells = experiment.methods.len() * experiment.scenarios.len();
     let bar = ProgressBar::new(total_cells as u64 * config.episodes).with_style(
@@ -222,6 +249,8 @@ pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
     let replays = pursuit_replay::write_run_replays(&config.out, &experiment, &Default::default())?;
     pursuit_replay::link_replays(&config.out, &replays)?;
     files.written.extend(replays.into_iter().map(|r| r.path));
+    pursuit_fault::point("run-written-unmarked");
+    lock.complete()?;
     println!(
         "{} method runs × {} cells × {} episodes in {wall:.1} s; wrote {}:",
         experiment.methods.len(),

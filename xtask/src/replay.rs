@@ -4,13 +4,12 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use pursuit_env::Scenario;
-use pursuit_experiments::{Method, MethodParams};
+use pursuit_experiments::Method;
 use pursuit_replay::{EpisodeSpec, SvgConfig, animated_svg, html, record, write_atomic};
 use pursuit_reward::{RewardConfig, Scheme};
-use pursuit_rollout::RolloutConfig;
 
 use crate::cli;
 use crate::eval::RolloutArgs;
@@ -71,19 +70,43 @@ pub struct ReplayArgs {
 
 /// Runs the command.
 pub fn run(args: &ReplayArgs) -> Result<()> {
-    let rules = cli::rules(&args.rules)?;
+    let rules = cli::rules(&args.rules).context("--rules")?;
     let scenario = Scenario::new(rules, args.spiders, args.flies)
-        .with_context(|| format!("{} spiders × {} flies", args.spiders, args.flies))?;
-    let params = MethodParams {
-        rollout: args.rollout.apply(RolloutConfig::default()),
-        ..MethodParams::default()
-    };
+        .with_context(|| format!("--spiders {} --flies {}", args.spiders, args.flies))?;
     let names: Vec<&str> = args.method.split(',').map(str::trim).collect();
+    let params = args.rollout.params(&names)?;
+    crate::eval::check_models_used(&args.model, &names)?;
     let methods = names
         .iter()
         .map(|name| cli::method(name, &params, &args.model, args.stochastic))
         .collect::<Result<Vec<_>>>()?;
     let methods: Vec<&dyn Method> = methods.iter().map(|m| m.as_ref()).collect();
+    if !(args.svg_step_seconds.is_finite() && args.svg_step_seconds > 0.0) {
+        bail!(
+            "--svg-step-seconds {}: must be a number of seconds above 0",
+            args.svg_step_seconds
+        );
+    }
+    let out = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from("runs/replay").join(format!(
+            "{}-{}x{}-seed{}-episode{}.html",
+            names.join("+"),
+            args.spiders,
+            args.flies,
+            args.seed,
+            args.episode
+        ))
+    });
+    // Before the episode is played: every output's folder can be made.
+    for path in [Some(&out), args.json.as_ref(), args.svg.as_ref()]
+        .into_iter()
+        .flatten()
+    {
+        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent)
+                .with_context(|| format!("creating the folder of {}", path.display()))?;
+        }
+    }
     let spec = EpisodeSpec {
         rules: args.rules.clone(),
         reward: RewardConfig::with_scheme(args.reward),
@@ -97,16 +120,6 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
             args.episode, args.seed, args.spiders, args.flies
         )
     })?;
-    let out = args.out.clone().unwrap_or_else(|| {
-        PathBuf::from("runs/replay").join(format!(
-            "{}-{}x{}-seed{}-episode{}.html",
-            names.join("+"),
-            args.spiders,
-            args.flies,
-            args.seed,
-            args.episode
-        ))
-    });
     let page = html(&replay)?;
     write_atomic(&out, page.as_bytes())?;
     for track in &replay.tracks {

@@ -9,7 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use pursuit_env::Scenario;
 use pursuit_experiments::{
     CellResult, LAST_DIR, LearnedMethod, LearnedModel, Learner, LearnerConfig, MODEL_DIR, Method,
-    Summary, TrainSpec, Trained, builtin, evaluate, train_cell,
+    Summary, TrainSpec, Trained, builtin, check_episodes, evaluate, lock_folder, train_cell,
 };
 use pursuit_learn::dqn::DqnConfig;
 use pursuit_learn::mappo::{MappoConfig, Sampling};
@@ -91,13 +91,11 @@ macro_rules! apply {
 fn learner_config(args: &TrainArgs) -> Result<LearnerConfig> {
     let learner = args.method;
     let text = match &args.config {
-        Some(path) => Some(
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?,
-        ),
+        Some(path) => Some(pursuit_env::read_config_file(path).context("--config")?),
         None => None,
     };
     let context = || match &args.config {
-        Some(path) => format!("in {}", path.display()),
+        Some(path) => format!("--config {}", path.display()),
         None => "in the default configuration".into(),
     };
     let o = Overrides {
@@ -124,16 +122,19 @@ fn learner_config(args: &TrainArgs) -> Result<LearnerConfig> {
     })
 }
 
-/// Runs the command.
-pub fn run(args: &TrainArgs) -> Result<()> {
+/// Checks every flag and the configuration; trains nothing and writes nothing.
+pub fn prepare(args: &TrainArgs) -> Result<(TrainSpec, PathBuf)> {
+    if args.eval != 0 {
+        check_episodes("--eval", args.eval).context("--eval (0: no evaluation)")?;
+    }
     let learner = learner_config(args)?;
-    let (total_steps, scheme) = match &learner {
-        LearnerConfig::Mappo(c) => (c.total_steps, c.reward.scheme),
-        LearnerConfig::Dqn(c) => (c.total_steps, c.reward.scheme),
+    let scheme = match &learner {
+        LearnerConfig::Mappo(c) => c.reward.scheme,
+        LearnerConfig::Dqn(c) => c.reward.scheme,
     };
-    let rules = cli::rules(&args.rules)?;
+    let rules = cli::rules(&args.rules).context("--rules")?;
     let scenario = Scenario::new(rules, args.spiders, args.flies)
-        .with_context(|| format!("{} spiders × {} flies", args.spiders, args.flies))?;
+        .with_context(|| format!("--spiders {} --flies {}", args.spiders, args.flies))?;
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from(format!(
             "runs/train/{}-{}x{}-{}-s{}",
@@ -149,6 +150,19 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         scenario,
         seed: args.seed,
     };
+    Ok((spec, out))
+}
+
+/// Runs the command.
+pub fn run(args: &TrainArgs) -> Result<()> {
+    let (spec, out) = prepare(args)?;
+    let scenario = spec.scenario;
+    let total_steps = match &spec.learner {
+        LearnerConfig::Mappo(c) => c.total_steps,
+        LearnerConfig::Dqn(c) => c.total_steps,
+    };
+    // Before any training: the folder is writable and no other run writes it.
+    let _lock = lock_folder(&out).context("--out")?;
     let bar = ProgressBar::new(total_steps).with_style(
         ProgressStyle::with_template(
             "{prefix} [{bar:30}] {human_pos}/{human_len} steps, {msg}, {elapsed} elapsed, ETA {eta}",
