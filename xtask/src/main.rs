@@ -9,6 +9,7 @@ mod cli;
 mod eval;
 mod exact;
 mod experiments;
+mod fuzz;
 mod python;
 mod replay;
 mod test;
@@ -46,6 +47,9 @@ enum Command {
     Replay(replay::ReplayArgs),
     /// Run every test suite of the project (what CI runs).
     Test(test::TestArgs),
+    /// Fuzz every subcommand's command line and the shipped configuration
+    /// files (proptest), checking only: nothing is trained or written.
+    Fuzz(fuzz::FuzzArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -58,5 +62,6 @@ fn main() -> anyhow::Result<()> {
         Command::BenchTrain(args) => bench_train::run(&args),
         Command::Replay(args) => replay::run(&args),
         Command::Test(args) => test::run(&args),
+        Command::Fuzz(args) => fuzz::run(&args),
     }
 }
