@@ -8,8 +8,8 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use pursuit_experiments::{
-    Ablation, AblationConfig, Progress, TrainProgress, Trained, ablation_jobs, lock_folder,
-    run_ablation, unstated_keys, write_ablation,
+    Ablation, AblationConfig, Progress, TrainProgress, Trained, ablation_jobs, check_episodes,
+    check_threads, lock_folder, run_ablation, unstated_keys, write_ablation,
 };
 use pursuit_learn::CurvePoint;
 
@@ -77,6 +77,13 @@ impl TrainProgress for Bars {
 
 /// Checks every flag and the configuration; runs nothing and writes nothing.
 pub fn prepare(args: &AblationArgs) -> Result<(AblationConfig, Ablation)> {
+    // The flags first, so that the message names the flag, not the key.
+    if let Some(episodes) = args.episodes {
+        check_episodes("--episodes", episodes)?;
+    }
+    if let Some(threads) = args.threads {
+        check_threads("--threads", threads)?;
+    }
     let mut config = match &args.config {
         Some(path) => {
             let text = pursuit_env::read_config_file(path).context("--config")?;

@@ -10,7 +10,8 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pursuit_experiments::{
     CellResult, Checkpoint, Experiment, ExperimentConfig, LEARNED, Progress, TrainProgress,
-    Trained, lock_folder, run, train_learned, training_jobs, unstated_keys, write_run,
+    Trained, check_episodes, check_threads, lock_folder, run, train_learned, training_jobs,
+    unstated_keys, write_run,
 };
 use pursuit_learn::CurvePoint;
 
@@ -210,6 +211,13 @@ fn train(experiment: &mut Experiment) -> Result<()> {
 /// Checks every flag and the configuration and builds the methods; runs
 /// nothing and writes nothing.
 pub fn prepare(args: &ExperimentsArgs) -> Result<Experiment> {
+    // The flags first, so that the message names the flag, not the key.
+    if let Some(episodes) = args.episodes {
+        check_episodes("--episodes", episodes)?;
+    }
+    if let Some(threads) = args.threads {
+        check_threads("--threads", threads)?;
+    }
     let config = args.config()?;
     if args.models.is_some() && !config.methods.iter().any(|m| LEARNED.contains(&m.as_str())) {
         bail!(
