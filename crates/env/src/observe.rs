@@ -257,7 +257,10 @@ impl Observer {
     /// A cell's grid-normalised coordinates.
     #[inline]
     fn cell(&self, cell: Cell) -> [f32; 2] {
-        [f32::from(cell.x) * self.inv_w, f32::from(cell.y) * self.inv_h]
+        [
+            f32::from(cell.x) * self.inv_w,
+            f32::from(cell.y) * self.inv_h,
+        ]
     }
 
     /// `to − from`, grid-normalised.

@@ -286,7 +286,8 @@ pub(crate) fn install_trainings(
                         (t.dir.clone(), model.clone())
                     })
                     .collect();
-                let method = LearnedMethod::from_models(name.as_str(), models, config.training.sampling);
+                let method =
+                    LearnedMethod::from_models(name.as_str(), models, config.training.sampling);
                 MethodRun::learned(Box::new(method), seed)
             })
             .collect();
@@ -328,14 +329,15 @@ pub(crate) fn train_models(
             scenario: job.scenario,
             seed: job.seed,
         };
-        let trained = train_cell(&dir, &spec, &mut |p| progress.point(index, p)).map_err(
-            |source| LearnersError::Train {
-                method: job.method.clone(),
-                spiders: job.scenario.spiders(),
-                flies: job.scenario.flies(),
-                source,
-            },
-        )?;
+        let trained =
+            train_cell(&dir, &spec, &mut |p| progress.point(index, p)).map_err(|source| {
+                LearnersError::Train {
+                    method: job.method.clone(),
+                    spiders: job.scenario.spiders(),
+                    flies: job.scenario.flies(),
+                    source,
+                }
+            })?;
         progress.trained(index, &trained);
         Ok(CellTraining {
             method: job.method.clone(),

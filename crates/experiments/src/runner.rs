@@ -7,12 +7,12 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::config::{ConfigError, Experiment, MethodRun};
+use crate::eval::{CellResult, EpisodeResult, Summary, evaluate};
 use crate::learners::{
     LearnersError, install_trainings, learned_methods, train_learned, train_models,
 };
-use crate::training::TrainProgress;
-use crate::eval::{CellResult, EpisodeResult, Summary, evaluate};
 use crate::method::MethodError;
+use crate::training::TrainProgress;
 
 /// Progress notifications from a run (the library prints nothing itself).
 pub trait Progress: Sync {

@@ -17,9 +17,7 @@ use super::loss::{TdInputs, huber, td_targets};
 use super::model::{DqnModel, ModelSpec, QShape, q_values};
 use crate::common::backend::keep_freed_memory;
 use crate::common::clip::clip_global_norm;
-use crate::common::curve::{
-    BestModel, CurvePoint, EarlyStopping, EpisodeWindow, Timing, Training,
-};
+use crate::common::curve::{BestModel, CurvePoint, EarlyStopping, EpisodeWindow, Timing, Training};
 use crate::common::network::{SlotMlp, argmax};
 use crate::common::replay::{ReplayBatch, ReplayBuffer, ReplayShape, StepBatch};
 use crate::common::seed::{Stream, rng};

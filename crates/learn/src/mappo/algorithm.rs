@@ -16,9 +16,7 @@ use super::model::{MappoModel, MappoNet, ModelSpec, NetShape};
 use crate::common::backend::keep_freed_memory;
 use crate::common::buffer::{BufferShape, MinibatchData, RolloutBuffer};
 use crate::common::clip::clip_global_norm;
-use crate::common::curve::{
-    BestModel, CurvePoint, EarlyStopping, EpisodeWindow, Timing, Training,
-};
+use crate::common::curve::{BestModel, CurvePoint, EarlyStopping, EpisodeWindow, Timing, Training};
 use crate::common::seed::{Stream, rng};
 use crate::common::vec_env::{EpisodeStats, VecEnv};
 use crate::error::LearnError;

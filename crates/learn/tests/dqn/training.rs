@@ -130,10 +130,16 @@ fn early_stopping_ends_a_run_whose_reward_stopped_improving() {
         (1024..1024 + config.steps_per_point).contains(&(last - from)),
         "stopped at {last}, best at {best}, ε decayed at {warmup}"
     );
-    let means = training.curve.iter().filter_map(|p| p.mean_reward.map(|r| (r, p.steps)));
-    let (_, first_best) = means.fold((f32::NEG_INFINITY, 0), |top, (r, s)| {
-        if r > top.0 { (r, s) } else { top }
-    });
+    let means = training
+        .curve
+        .iter()
+        .filter_map(|p| p.mean_reward.map(|r| (r, p.steps)));
+    let (_, first_best) = means.fold(
+        (f32::NEG_INFINITY, 0),
+        |top, (r, s)| {
+            if r > top.0 { (r, s) } else { top }
+        },
+    );
     // The best model is kept: the networks of the best update, not the
     // last, which trained `patience` steps past it.
     assert_eq!(best, first_best);

@@ -63,7 +63,10 @@ pub fn mean_length(scenario: &Scenario, policy: &mut dyn Policy, episodes: u64) 
 /// Asserts that a run with `patience` stopped before `budget`, exactly
 /// `patience` steps after its best mean episode reward; returns the step of
 /// that best (the first of equal means).
-#[allow(dead_code, reason = "DQN's rule has a warmup; only the MAPPO tests use this")]
+#[allow(
+    dead_code,
+    reason = "DQN's rule has a warmup; only the MAPPO tests use this"
+)]
 pub fn assert_stopped_early(curve: &[CurvePoint], patience: u64, budget: u64) -> u64 {
     let last = curve.last().unwrap().steps;
     assert!(last < budget, "ran to the budget");
