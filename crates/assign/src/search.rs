@@ -67,9 +67,9 @@ where
     /// Rows join the matching one at a time. Each join is a Dijkstra search over reduced costs
     /// from the new row to the nearest free column, along which the matching is then flipped;
     /// the potentials are moved so that every reduced cost stays non-negative, which is what
-    /// lets Dijkstra work and makes each join O(nm), the whole run O(n²m). When the rows'
-    /// cheapest columns all differ, a single pass finds the same matching first
-    /// ([`Search::take_row_minima`]).
+    /// lets Dijkstra work and makes each join O(nm), the whole run O(n²m). The first rows whose
+    /// cheapest columns all differ are matched in a single pass instead, which leaves the state
+    /// their joins would ([`Search::take_row_minima`]).
     pub(crate) fn run<C: Cost<Wide = W>>(
         &mut self,
         n: usize,
@@ -77,10 +77,8 @@ where
         entry: impl Fn(usize, usize) -> C + Copy,
     ) {
         self.reset::<C>(n, m);
-        if self.take_row_minima(n, m, entry) {
-            return;
-        }
-        for row in 0..n {
+        let matched = self.take_row_minima(n, m, entry);
+        for row in matched..n {
             self.join(row, m, entry);
         }
     }
@@ -106,23 +104,23 @@ where
         self.cols.resize(m, col);
     }
 
-    /// The shortcut for the common easy case: when the rows' cheapest columns (the lowest index
-    /// on ties) are all different, matches every row with its cheapest column and returns true;
-    /// otherwise changes nothing and returns false.
+    /// The shortcut for the common easy case: matches rows `0, 1, …` with their cheapest columns
+    /// (the lowest index on ties) for as long as those columns are all different, and returns
+    /// how many rows it matched (`n` when every row's cheapest column differs).
     ///
-    /// That matching is optimal, since no row can do better; and it is the one the joins would
-    /// build, tie for tie. By induction over the joins: while every earlier row holds its own
-    /// cheapest column, every column potential is still zero, so row `r`'s first scan measures
-    /// its plain costs in column order and stops at the first minimum it meets, which is `r`'s
-    /// cheapest column; that column is free, so the join ends there, matches it, and moves only
-    /// row potentials. The shortcut therefore changes no result, only the time: one pass over
-    /// the matrix instead of `n` Dijkstra searches.
+    /// That leaves the search exactly as the joins of those rows would, tie for tie, so the
+    /// joins go on from the first row it stopped at. By induction over the joins: while every
+    /// earlier row holds its own cheapest column, every column potential is still zero, so row
+    /// `r`'s first scan measures its plain costs in column order and stops at the first minimum
+    /// it meets, which is `r`'s cheapest column; when that column is free the join ends there,
+    /// matches it, and raises only `r`'s potential, by that cost. The shortcut therefore changes
+    /// no result, only the time: one pass over a row instead of a Dijkstra search.
     fn take_row_minima<C: Cost<Wide = W>>(
         &mut self,
         n: usize,
         m: usize,
         entry: impl Fn(usize, usize) -> C,
-    ) -> bool {
+    ) -> usize {
         for row in 0..n {
             let mut best = 0;
             let mut best_cost = entry(row, 0);
@@ -135,16 +133,15 @@ where
                 }
             }
             if self.cols[best].row != FREE {
-                for r in &mut self.rows[..row] {
-                    self.cols[r.col].row = FREE;
-                    r.col = FREE;
-                }
-                return false;
+                return row;
             }
             self.cols[best].row = row;
-            self.rows[row].col = best;
+            self.rows[row] = Row {
+                potential: best_cost.widen(),
+                col: best,
+            };
         }
-        true
+        n
     }
 
     /// Adds `new_row` to the matching along a shortest augmenting path.
@@ -277,7 +274,7 @@ mod tests {
         #![proptest_config(ProptestConfig::with_cases(4096))]
 
         /// The shortcut is an optimisation only: it picks the very matching the joins pick,
-        /// ties included, whether or not it applies.
+        /// ties included, whether it matches every row, some, or none.
         #[test]
         fn the_row_minima_shortcut_changes_no_matching((n, m, costs) in problems()) {
             prop_assert_eq!(with_shortcut(n, m, &costs), joins_only(n, m, &costs));
@@ -285,7 +282,7 @@ mod tests {
     }
 
     #[test]
-    fn the_shortcut_gives_up_on_a_shared_minimum_and_leaves_the_search_clean() {
+    fn the_shortcut_hands_over_to_the_joins_at_a_shared_minimum() {
         // Both rows' cheapest column is 0: the joins must decide, and row 1 ends in column 1.
         let costs = [0, 5, 9, 0, 1, 9];
         assert_eq!(with_shortcut(2, 3, &costs), [0, 1, FREE]);
