@@ -3,8 +3,9 @@
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
 use pursuit_env::{Rules, Scenario};
-use pursuit_exact::{ExactConfig, Horizon, evaluate_policy, solve};
+use pursuit_exact::{ExactConfig, Horizon, evaluate_policy, solve_with_progress};
 use pursuit_heuristics::Heuristic;
 
 use crate::cli;
@@ -130,7 +131,24 @@ pub fn run(args: &ExactArgs) -> Result<()> {
         "rules {}, {}×{} grid, {} spiders × {} flies, tolerance {:e}",
         args.rules, rules.width, rules.height, args.spiders, args.flies, config.tolerance
     );
-    let solution = solve(&scenario, &config)?;
+    // Value iteration can run for minutes on a large cell: a spinner with
+    // the layer, the sweep and the residual (hidden when not on a terminal).
+    let bar = ProgressBar::new_spinner().with_style(
+        ProgressStyle::with_template("{spinner} {elapsed} · {msg}").expect("static template"),
+    );
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    let tolerance = config.tolerance;
+    let solution = solve_with_progress(&scenario, &config, &mut |p| {
+        bar.set_message(format!(
+            "value iteration: layer {}/{}, sweep {}, residual {:.1e} (done below {tolerance:e})",
+            p.layer + 1,
+            p.layers,
+            p.sweep,
+            p.residual
+        ));
+    });
+    bar.finish_and_clear();
+    let solution = solution?;
     println!(
         "optimal mean episode length without a step limit {:.6} (upper bound {:.6}); {} states, {} sweeps, {:.2} s, {:.1} MiB",
         solution.mean_over_resets,

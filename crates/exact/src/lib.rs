@@ -65,4 +65,4 @@ pub use config::{ExactConfig, Horizon, Symmetry};
 pub use error::ExactError;
 pub use evaluate::{PolicyValue, evaluate_policy};
 pub use policy::OptimalPolicy;
-pub use solve::{Size, Solution, size, solve};
+pub use solve::{Size, Solution, SolveProgress, size, solve, solve_with_progress};

@@ -122,6 +122,31 @@ pub fn size(scenario: &Scenario, config: &ExactConfig) -> Result<Size, ExactErro
 /// [`Horizon::Steps`](crate::Horizon::Steps) gives that length for the optimal
 /// policy).
 pub fn solve(scenario: &Scenario, config: &ExactConfig) -> Result<Solution, ExactError> {
+    solve_with_progress(scenario, config, &mut |_| {})
+}
+
+/// Where a running [`solve`] stands, reported after every sweep of value
+/// iteration: the solver works layer by layer (fewer flies first).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolveProgress {
+    /// The layer being solved, from 0.
+    pub layer: usize,
+    /// Layers in all.
+    pub layers: usize,
+    /// Sweeps done on this layer.
+    pub sweep: u32,
+    /// The largest value change of the last sweep; the layer is done below
+    /// [`ExactConfig::tolerance`].
+    pub residual: f64,
+}
+
+/// [`solve`], telling `progress` where it stands after every sweep, so that a
+/// long solve can show it (the library prints nothing itself).
+pub fn solve_with_progress(
+    scenario: &Scenario,
+    config: &ExactConfig,
+    progress: &mut dyn FnMut(SolveProgress),
+) -> Result<Solution, ExactError> {
     config.validate()?;
     let start = Instant::now();
     let space = Space::new(scenario, config.symmetry, config.max_states)?;
@@ -171,8 +196,25 @@ pub fn solve(scenario: &Scenario, config: &ExactConfig) -> Result<Solution, Exac
         post: post.as_deref(),
         matrix: matrix.as_ref(),
     };
-    for layer in &model.space.layers {
-        let (sweeps, delta) = solve_layer(&model, layer, &tables, &mut v, &mut w, config)?;
+    let layers = model.space.layers.len();
+    for (index, layer) in model.space.layers.iter().enumerate() {
+        let mut on_sweep = |sweep, residual| {
+            progress(SolveProgress {
+                layer: index,
+                layers,
+                sweep,
+                residual,
+            });
+        };
+        let (sweeps, delta) = solve_layer(
+            &model,
+            layer,
+            &tables,
+            &mut v,
+            &mut w,
+            config,
+            &mut on_sweep,
+        )?;
         layer_sweeps.push(sweeps);
         residual = residual.max(delta);
     }

@@ -146,7 +146,8 @@ pub(crate) fn best_action(
 }
 
 /// Value iteration on one layer, lower layers already solved: the sweeps
-/// done and the last one's largest change.
+/// done and the last one's largest change. `on_sweep` hears the count and
+/// the largest change after every sweep.
 pub(crate) fn solve_layer(
     model: &Model,
     layer: &Layer,
@@ -154,6 +155,7 @@ pub(crate) fn solve_layer(
     v: &mut [f64],
     w: &mut [f64],
     config: &ExactConfig,
+    on_sweep: &mut dyn FnMut(u32, f64),
 ) -> Result<(u32, f64), ExactError> {
     const CHUNK: usize = 4096;
     let range = layer_range(model, layer);
@@ -200,6 +202,7 @@ pub(crate) fn solve_layer(
             },
         );
         sweeps += 1;
+        on_sweep(sweeps, delta);
         if delta < config.tolerance {
             return Ok((sweeps, delta));
         }

@@ -7,7 +7,7 @@ use pursuit_env::{
     Action, Cell, FlyOutcomes, Preset, Rules, Scenario, State, StepReport, landing_capture,
     spider_phase,
 };
-use pursuit_exact::{ExactConfig, ExactError, Symmetry, solve};
+use pursuit_exact::{ExactConfig, ExactError, SolveProgress, Symmetry, solve, solve_with_progress};
 
 fn scenario(preset: Preset, width: u16, height: u16, n: usize, m: usize) -> Scenario {
     let rules = Rules {
@@ -304,4 +304,31 @@ fn results_do_not_depend_on_the_thread_count() {
         three.mean_over_resets.to_bits()
     );
     assert_eq!(one.sweeps, three.sweeps);
+}
+
+#[test]
+fn progress_reports_every_sweep_of_every_layer() {
+    let scenario = scenario(Preset::Paper, 5, 5, 1, 2);
+    let config = ExactConfig::default();
+    let mut seen: Vec<SolveProgress> = Vec::new();
+    let solution = solve_with_progress(&scenario, &config, &mut |p| seen.push(p)).unwrap();
+    assert_eq!(seen.len() as u32, solution.sweeps);
+    let layers = seen[0].layers;
+    assert_eq!(layers, solution.layer_sweeps.len());
+    for (layer, &sweeps) in solution.layer_sweeps.iter().enumerate() {
+        let of_layer: Vec<_> = seen.iter().filter(|p| p.layer == layer).collect();
+        assert_eq!(of_layer.len() as u32, sweeps);
+        assert!(
+            of_layer
+                .iter()
+                .enumerate()
+                .all(|(k, p)| p.sweep == k as u32 + 1)
+        );
+        assert!(of_layer.last().unwrap().residual < config.tolerance);
+    }
+    // The progress changes nothing.
+    assert_eq!(
+        solution.mean_over_resets,
+        solve(&scenario, &config).unwrap().mean_over_resets
+    );
 }
