@@ -21,7 +21,7 @@
 //! 2 flies 1,020,000 → 515,000 with interchangeable flies → 64,650 with the
 //! eight grid symmetries; 2 × 1 990,000 → 123,975; 2 × 2 100,980,000 →
 //! 50,985,000 → 6,375,600; 1 × 3 103,030,000 → 17,685,000 → 2,212,575
-//! (`examples/figures.rs` prints them). Spider identities are never merged:
+//! (`pursuit-experiments`'s `examples/exact_figures.rs` prints them). Spider identities are never merged:
 //! under collision rules the identity order decides who is blocked.
 //!
 //! The optimal value ([`solve`]) is an expected time to capture on an

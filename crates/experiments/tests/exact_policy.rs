@@ -1,4 +1,5 @@
-//! Policy evaluation: agreement with the Monte-Carlo evaluator, the parity
+//! `pursuit-exact`'s policy evaluation: agreement with this crate's Monte-Carlo
+//! evaluator (which is why these tests live here, above both), the parity
 //! trap, the checks on policies, and the optimal policy as a `Policy`.
 
 use pursuit_env::{Policy, Preset, Rules, Scenario};

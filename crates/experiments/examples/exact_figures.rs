@@ -2,7 +2,8 @@
 //! 1 × 2 and 2 × 1 under every preset, the optimal policy's length truncated
 //! at `max_steps`, the heuristics' exact lengths, a Monte-Carlo check, and
 //! what each reduction saves.
-//! `cargo run --release -p pursuit-exact --example figures`
+//! `cargo run --release -p pursuit-experiments --example exact_figures` (it sits
+//! here, not in `pursuit-exact`, because its Monte-Carlo check is this crate's).
 
 use pursuit_env::{Policy, Preset, Scenario};
 use pursuit_exact::{ExactConfig, Horizon, Symmetry, evaluate_policy, size, solve};
