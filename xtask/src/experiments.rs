@@ -10,8 +10,8 @@ use clap::Args;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use pursuit_experiments::{
     CellResult, Checkpoint, Experiment, ExperimentConfig, LEARNED, Progress, TrainProgress,
-    Trained, check_episodes, check_threads, lock_folder, run, train_and_run, train_learned,
-    training_jobs, unstated_keys, write_run,
+    Trained, check_episodes, check_threads, lock_folder, train_and_run, training_jobs,
+    unstated_keys, write_run,
 };
 use pursuit_learn::CurvePoint;
 
@@ -242,13 +242,14 @@ pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
         total_cells,
     };
     let started = Instant::now();
-    let results = match &training {
-        Some(training) => train_and_run(&mut experiment, training, &progress)?,
-        None => {
-            train_learned(&mut experiment, &pursuit_experiments::Silent)?;
-            run(&experiment, &progress)?
-        }
+    // With nothing to train (no learned method, or `--models`), `train_and_run`
+    // loads the models and runs everything; the training bar then stays out.
+    let silent = pursuit_experiments::Silent;
+    let training_progress: &dyn TrainProgress = match &training {
+        Some(bar) => bar,
+        None => &silent,
     };
+    let results = train_and_run(&mut experiment, training_progress, &progress)?;
     let wall = started.elapsed().as_secs_f64();
     if let Some(training) = &training {
         training.bar.finish_and_clear();
@@ -259,10 +260,9 @@ pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
         let reused = trainings.iter().filter(|t| t.trained.reused).count();
         let seconds: f64 = trainings.iter().map(|t| t.trained.wall_seconds).sum();
         println!(
-            "{} trainings ({reused} found done in {}), {seconds:.1} s of training on {} threads",
+            "{} trainings ({reused} found done in {}), {seconds:.1} s of training in all",
             trainings.len(),
             experiment.config.out.join("models").display(),
-            rayon_threads(experiment.config.threads),
         );
     }
     let mut files = write_run(&config.out, &experiment, &results, wall)?;
@@ -283,13 +283,4 @@ pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
         println!("  {}", file.display());
     }
     Ok(())
-}
-
-/// The worker threads that `threads` (0: every core) gives.
-fn rayon_threads(threads: usize) -> usize {
-    if threads == 0 {
-        std::thread::available_parallelism().map_or(1, usize::from)
-    } else {
-        threads
-    }
 }

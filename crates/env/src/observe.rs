@@ -204,11 +204,11 @@ impl Observer {
         assert_eq!(out.len(), self.global_len(), "global state buffer");
         let mut w = Writer::new(out);
         for &spider in &state.spiders {
-            w.cell(spider, self.inv_w, self.inv_h);
+            w.pair(self.cell(spider));
         }
         for j in 0..self.max_flies {
             if j < state.flies.len() && state.active[j] {
-                w.cell(state.flies[j], self.inv_w, self.inv_h);
+                w.pair(self.cell(state.flies[j]));
                 w.push(1.0);
             } else {
                 w.zeros(3);
@@ -300,9 +300,9 @@ impl<'a> Writer<'a> {
         self.at += count;
     }
 
-    fn cell(&mut self, cell: Cell, inv_w: f32, inv_h: f32) {
-        self.push(f32::from(cell.x) * inv_w);
-        self.push(f32::from(cell.y) * inv_h);
+    fn pair(&mut self, [x, y]: [f32; 2]) {
+        self.push(x);
+        self.push(y);
     }
 
     fn finish(self) {
