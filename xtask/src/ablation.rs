@@ -91,7 +91,7 @@ pub fn prepare(args: &AblationArgs) -> Result<(AblationConfig, Ablation)> {
                 .with_context(|| format!("--config {}", path.display()))?;
             let unstated = unstated_keys::<AblationConfig>(&text);
             if !unstated.is_empty() && !args.quiet {
-                println!(
+                eprintln!(
                     "{} leaves at their defaults: {}",
                     path.display(),
                     unstated.join(", ")

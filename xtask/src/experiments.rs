@@ -1,7 +1,7 @@
 //! `cargo xtask experiments`: the paper's grid of cells for every method,
 //! written to a run folder.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
 
@@ -9,13 +9,14 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use pursuit_experiments::{
-    CellResult, Checkpoint, Experiment, ExperimentConfig, LEARNED, Progress, TrainProgress,
+    CellResult, Checkpoint, Experiment, ExperimentConfig, LEARNED, Progress, Shard, TrainProgress,
     Trained, check_episodes, check_threads, lock_folder, train_and_run, training_jobs,
     unstated_keys, write_run,
 };
 use pursuit_learn::CurvePoint;
 
 use crate::cli;
+use crate::units;
 
 /// Arguments of `cargo xtask experiments`; each flag overrides the configuration.
 #[derive(Args)]
@@ -55,6 +56,36 @@ pub struct ExperimentsArgs {
     /// early-stopping criterion) or `last`.
     #[arg(long, value_parser = checkpoint)]
     checkpoint: Option<Checkpoint>,
+    /// Print the plan of work units (trainings, evaluations, optima, with
+    /// their ids and dependencies) and exit.
+    #[arg(long)]
+    plan: bool,
+    /// With --plan: one JSON object.
+    #[arg(long, requires = "plan")]
+    json: bool,
+    /// With --plan: estimate every unit's time from the done units of this
+    /// earlier run folder (one written by --shard on the same machine).
+    #[arg(long, requires = "plan")]
+    timings: Option<PathBuf>,
+    /// With --plan --timings: the cores the estimated wall time is for.
+    #[arg(long, requires = "timings", default_value_t = 100)]
+    cores: usize,
+    /// Run only shard I of N (I counted from 0) of the plan's units into the
+    /// run folder, which several workers can share; `cargo xtask merge
+    /// RUN_DIR` then writes the results.
+    #[arg(long, value_parser = units::shard)]
+    shard: Option<Shard>,
+    /// With --shard: the kinds of unit to run (train, eval, exact), comma-separated; all by default.
+    #[arg(long, value_delimiter = ',', requires = "shard")]
+    units: Vec<units::KindArg>,
+    /// With --shard: only the units whose ids this file lists, one per line
+    /// (what `cargo xtask slurm --rerun-failed` writes).
+    #[arg(long, requires = "shard")]
+    unit_list: Option<PathBuf>,
+    /// With --shard: seconds that evaluations wait for trainings run by
+    /// other workers (default 0: they are left for a rerun).
+    #[arg(long, requires = "shard", default_value_t = 0)]
+    wait: u64,
     /// Not a flag: the fuzz harness checks configurations without printing.
     #[arg(skip)]
     pub quiet: bool,
@@ -68,23 +99,28 @@ fn checkpoint(text: &str) -> Result<Checkpoint, String> {
     }
 }
 
+/// The experiment configuration in `path`, saying (unless `quiet`) which
+/// keys it leaves at their defaults (on standard error: `--plan --json`
+/// prints only JSON).
+pub fn read_config(path: &Path, quiet: bool) -> Result<ExperimentConfig> {
+    let text = pursuit_env::read_config_file(path).context("--config")?;
+    let config = ExperimentConfig::from_toml(&text)
+        .with_context(|| format!("--config {}", path.display()))?;
+    let unstated = unstated_keys::<ExperimentConfig>(&text);
+    if !unstated.is_empty() && !quiet {
+        eprintln!(
+            "{} leaves at their defaults: {}",
+            path.display(),
+            unstated.join(", ")
+        );
+    }
+    Ok(config)
+}
+
 impl ExperimentsArgs {
     fn config(&self) -> Result<ExperimentConfig> {
         let mut config = match &self.config {
-            Some(path) => {
-                let text = pursuit_env::read_config_file(path).context("--config")?;
-                let config = ExperimentConfig::from_toml(&text)
-                    .with_context(|| format!("--config {}", path.display()))?;
-                let unstated = unstated_keys::<ExperimentConfig>(&text);
-                if !unstated.is_empty() && !self.quiet {
-                    println!(
-                        "{} leaves at their defaults: {}",
-                        path.display(),
-                        unstated.join(", ")
-                    );
-                }
-                config
-            }
+            Some(path) => read_config(path, self.quiet)?,
             None => ExperimentConfig::default(),
         };
         if let Some(methods) = &self.methods {
@@ -219,6 +255,26 @@ pub fn prepare(args: &ExperimentsArgs) -> Result<Experiment> {
 /// evaluated, then evaluates the trained models, and writes the run folder.
 pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
     let mut experiment = prepare(args)?;
+    if args.plan {
+        let request = units::PlanRequest {
+            json: args.json,
+            timings: args.timings.as_deref(),
+            cores: args.cores,
+        };
+        return units::print_plan(&experiment, &request);
+    }
+    if let Some(shard) = args.shard {
+        let request = units::ShardRequest {
+            shard,
+            kinds: units::kinds(&args.units),
+            only: match &args.unit_list {
+                Some(path) => Some(units::read_unit_list(path)?),
+                None => None,
+            },
+            wait: std::time::Duration::from_secs(args.wait),
+        };
+        return units::run_shard(&experiment, &request);
+    }
     let config = experiment.config.clone();
     // Before any work: the folder is writable and no other run writes it.
     let lock = lock_folder(&config.out).context("--out")?;

@@ -395,7 +395,12 @@ fn check_line(words: &[String], counts: &mut Counts) -> Result<(), TestCaseError
         }
         Command::BenchTrain(args) => crate::bench_train::prepare(&args).map(drop),
         Command::Exact(args) => crate::exact::prepare(&args).map(drop),
-        Command::Replay(_) | Command::Test(_) | Command::Fuzz(_) => Ok(()),
+        Command::Replay(_)
+        | Command::Merge(_)
+        | Command::Slurm(_)
+        | Command::K8s(_)
+        | Command::Test(_)
+        | Command::Fuzz(_) => Ok(()),
     };
     match checked {
         Ok(()) => counts.lines_ok += 1,

@@ -6,14 +6,17 @@ mod ablation;
 mod bench_train;
 mod browser;
 mod cli;
+mod cluster;
 mod eval;
 mod exact;
 mod experiments;
 mod fuzz;
 mod python;
 mod replay;
+mod slurm_suite;
 mod test;
 mod train;
+mod units;
 
 use clap::{Parser, Subcommand};
 
@@ -45,6 +48,16 @@ enum Command {
     /// Write one evaluation episode, one or more methods side by side, as a
     /// self-contained HTML player (and optionally JSON and an animated SVG).
     Replay(replay::ReplayArgs),
+    /// Build a run folder's results, report and figures from the work units
+    /// that `experiments --shard` wrote into it.
+    Merge(units::MergeArgs),
+    /// Write sbatch scripts for the work units (a job array for the
+    /// trainings, one for the evaluations after it, a merge job) and, with
+    /// --submit, submit them.
+    Slurm(cluster::SlurmArgs),
+    /// Write a Kubernetes manifest for the work units: Indexed Jobs for the
+    /// trainings and the evaluations, a merge Job.
+    K8s(cluster::K8sArgs),
     /// Run every test suite of the project (what CI runs).
     Test(test::TestArgs),
     /// Fuzz every subcommand's command line and the shipped configuration
@@ -61,6 +74,9 @@ fn main() -> anyhow::Result<()> {
         Command::Ablation(args) => ablation::run(&args),
         Command::BenchTrain(args) => bench_train::run(&args),
         Command::Replay(args) => replay::run(&args),
+        Command::Merge(args) => units::merge(&args),
+        Command::Slurm(args) => cluster::slurm(&args),
+        Command::K8s(args) => cluster::k8s(&args),
         Command::Test(args) => test::run(&args),
         Command::Fuzz(args) => fuzz::run(&args),
     }

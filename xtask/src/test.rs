@@ -29,6 +29,10 @@ enum Suite {
     /// A generated replay page in headless Chromium (installed with apt when
     /// missing), driven by playwright-core: see `xtask/src/browser.rs`.
     Browser,
+    /// The smoke grid on a real one-node Slurm (slurm-wlm and munge,
+    /// installed with apt when missing), merged and checked against an
+    /// unsharded run: see `xtask/src/slurm_suite.rs`.
+    Slurm,
 }
 
 impl Suite {
@@ -37,6 +41,7 @@ impl Suite {
             Suite::Rust => command("cargo", &["test", "--workspace"]),
             Suite::Python => crate::python::suite(),
             Suite::Browser => crate::browser::suite(),
+            Suite::Slurm => crate::slurm_suite::suite(),
         }
     }
 }

@@ -129,12 +129,8 @@ fn csv_without(path: &Path, dropped: &[&str]) -> Vec<Vec<String>> {
         .collect()
 }
 
-const CURVE_TIMINGS: &[&str] = &[
-    "rollout_secs",
-    "inference_secs",
-    "update_secs",
-    "steps_per_second",
-];
+/// The curve's timing columns are among these.
+const CURVE_TIMINGS: &[&str] = &pursuit_experiments::TIMING_KEYS;
 
 /// Asserts that two training folders hold the same training: the model
 /// folders byte for byte (so their SHA-256 sums agree), the description and

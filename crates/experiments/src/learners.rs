@@ -372,7 +372,7 @@ pub(crate) fn train_models(
 
 /// Job indices from the longest expected training to the shortest: more
 /// spiders first, then DQN (slower per step than MAPPO here), then job order.
-fn longest_first(jobs: &[TrainingJob]) -> Vec<usize> {
+pub(crate) fn longest_first(jobs: &[TrainingJob]) -> Vec<usize> {
     let mut order: Vec<usize> = (0..jobs.len()).collect();
     order.sort_by_key(|&i| {
         let job = &jobs[i];

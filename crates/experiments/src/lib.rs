@@ -11,6 +11,7 @@
 
 mod ablation;
 mod bootstrap;
+mod compare;
 mod config;
 mod eval;
 mod figures;
@@ -27,12 +28,14 @@ mod runner;
 mod seeds;
 mod stats;
 mod training;
+mod units;
 
 pub use ablation::{
     Ablation, AblationConfig, AblationError, AblationProgress, AblationResults, VariantTraining,
     ablation_jobs, run_ablation, variant_name, write_ablation,
 };
 pub use bootstrap::{Bootstrap, Interval, iqm, probability_lower, share_above};
+pub use compare::{TIMING_KEYS, run_differences};
 pub use config::{
     ConfigError, Experiment, ExperimentConfig, MethodRun, OptimumConfig, unstated_keys,
 };
@@ -72,4 +75,9 @@ pub use stats::{Estimate, Z95, holm, normal_p, one_sample_p, welch_p};
 pub use training::{
     CURVE_FILE, LAST_DIR, LearnerConfig, MODEL_DIR, TRAIN_FILE, TrainError, TrainProgress,
     TrainSpec, Trained, read_curve, train_cell, write_curve,
+};
+pub use units::{
+    DONE_FILE, MAX_SHARDS, OUTCOME_FILE, Plan, Shard, ShardReport, UNITS_DIR, Unit, UnitKind,
+    UnitProgress, UnitState, UnitsError, collect_units, prepare_folder, run_units, unit_dir,
+    unit_seconds,
 };

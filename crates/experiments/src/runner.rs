@@ -104,23 +104,22 @@ impl RunResults {
     }
 }
 
-/// The name the results give the experiment's rules: the preset's when the
-/// configuration only names one, else `custom`.
+/// The name the results give the experiment's rules: the preset's whose
+/// rules they are (the named preset first), else `custom`. By content, so
+/// that the configuration a run folder saves (its rules written out in
+/// full) gives the results the same label as the file it was run from.
 pub fn rules_label(experiment: &Experiment) -> String {
     label_of(&experiment.config.rules)
 }
 
 /// The label of a rules file: see [`rules_label`].
 pub(crate) fn label_of(file: &pursuit_env::RulesFile) -> String {
-    let overridden = pursuit_env::RulesFile {
-        preset: file.preset,
-        ..Default::default()
-    } != *file;
-    match (file.preset, overridden) {
-        (_, true) => "custom".into(),
-        (Some(preset), false) => preset.name().into(),
-        (None, false) => "paper".into(),
-    }
+    let rules = file.resolve();
+    file.preset
+        .into_iter()
+        .chain(pursuit_env::Preset::ALL)
+        .find(|preset| preset.rules() == rules)
+        .map_or_else(|| "custom".into(), |preset| preset.name().into())
 }
 
 /// A pool of `threads` workers (0: one per core), or why it cannot be made.
@@ -213,7 +212,6 @@ fn evaluate_runs(
     pool: &rayon::ThreadPool,
     progress: &dyn Progress,
 ) -> Result<Vec<CellOutcome>, ConfigError> {
-    let config = &experiment.config;
     let label = rules_label(experiment);
     let tasks: Vec<(usize, Scenario)> = runs
         .iter()
@@ -222,36 +220,46 @@ fn evaluate_runs(
     let cells = pool.install(|| {
         tasks
             .par_iter()
-            .map(|&(m, scenario)| {
-                let run = &experiment.methods[m];
-                let method = &run.method;
-                let policy = |scenario: &Scenario| method.policy(scenario);
-                // Fail before spawning workers if the method cannot serve the cell.
-                policy(&scenario)?;
-                let episodes = evaluate(
-                    &scenario,
-                    || policy(&scenario).expect("built once above"),
-                    &config.reward,
-                    config.episodes,
-                    config.seed,
-                    &|| progress.episode_done(),
-                );
-                let summary = Summary::of(&episodes, scenario.flies());
-                let mut result =
-                    CellResult::new(&method.name(), &label, &scenario, config.seed, &summary);
-                result.training_seed = run.seed;
-                progress.cell_done(&result);
-                Ok(CellOutcome {
-                    method: m,
-                    seed: run.seed,
-                    scenario,
-                    episodes,
-                    result,
-                })
-            })
+            .map(|&(m, scenario)| evaluate_cell(experiment, m, scenario, &label, progress))
             .collect::<Result<Vec<_>, MethodError>>()
     })?;
     Ok(cells)
+}
+
+/// Evaluates method run `m` on one cell, with the configuration's episodes
+/// and seed; `label` names the rules ([`rules_label`]).
+pub(crate) fn evaluate_cell(
+    experiment: &Experiment,
+    m: usize,
+    scenario: Scenario,
+    label: &str,
+    progress: &dyn Progress,
+) -> Result<CellOutcome, MethodError> {
+    let config = &experiment.config;
+    let run = &experiment.methods[m];
+    let method = &run.method;
+    let policy = |scenario: &Scenario| method.policy(scenario);
+    // Fail before spawning workers if the method cannot serve the cell.
+    policy(&scenario)?;
+    let episodes = evaluate(
+        &scenario,
+        || policy(&scenario).expect("built once above"),
+        &config.reward,
+        config.episodes,
+        config.seed,
+        &|| progress.episode_done(),
+    );
+    let summary = Summary::of(&episodes, scenario.flies());
+    let mut result = CellResult::new(&method.name(), label, &scenario, config.seed, &summary);
+    result.training_seed = run.seed;
+    progress.cell_done(&result);
+    Ok(CellOutcome {
+        method: m,
+        seed: run.seed,
+        scenario,
+        episodes,
+        result,
+    })
 }
 
 /// The experiment's method names in configuration order, each once.
@@ -268,31 +276,40 @@ pub fn method_names(experiment: &Experiment) -> Vec<String> {
 
 /// Solves every cell within the configured size exactly.
 fn optima(experiment: &Experiment) -> Result<Vec<Optimum>, ConfigError> {
-    let config = &experiment.config;
-    if !config.optimum.enabled {
-        return Ok(Vec::new());
-    }
-    let exact = &config.params.exact;
-    let small = |s: &Scenario| {
-        pursuit_exact::size(s, exact).is_ok_and(|size| size.states <= config.optimum.max_states)
-    };
     experiment
         .scenarios
         .iter()
-        .filter(|s| small(s))
-        .map(|scenario| {
-            let solution =
-                pursuit_exact::solve(scenario, exact).map_err(|e| ConfigError::Invalid {
-                    key: "optimum",
-                    why: format!("{} × {}: {e}", scenario.spiders(), scenario.flies()),
-                })?;
-            Ok(Optimum {
-                spiders: scenario.spiders(),
-                flies: scenario.flies(),
-                mean_length: solution.mean_over_resets,
-                states: solution.states,
-                seconds: solution.seconds,
-            })
-        })
+        .filter(|s| wants_optimum(experiment, s))
+        .map(|scenario| solve_optimum(experiment, scenario))
         .collect()
+}
+
+/// Whether the report gives `scenario` an exact optimum: optima are enabled
+/// and its state space is within `optimum.max_states`.
+pub(crate) fn wants_optimum(experiment: &Experiment, scenario: &Scenario) -> bool {
+    let config = &experiment.config;
+    config.optimum.enabled
+        && pursuit_exact::size(scenario, &config.params.exact)
+            .is_ok_and(|size| size.states <= config.optimum.max_states)
+}
+
+/// The exact optimum of one cell.
+pub(crate) fn solve_optimum(
+    experiment: &Experiment,
+    scenario: &Scenario,
+) -> Result<Optimum, ConfigError> {
+    let solution =
+        pursuit_exact::solve(scenario, &experiment.config.params.exact).map_err(|e| {
+            ConfigError::Invalid {
+                key: "optimum",
+                why: format!("{} × {}: {e}", scenario.spiders(), scenario.flies()),
+            }
+        })?;
+    Ok(Optimum {
+        spiders: scenario.spiders(),
+        flies: scenario.flies(),
+        mean_length: solution.mean_over_resets,
+        states: solution.states,
+        seconds: solution.seconds,
+    })
 }

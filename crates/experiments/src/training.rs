@@ -263,6 +263,12 @@ struct TimingFile {
 /// `description`. A described folder whose files do not read back (a model
 /// folder of another format, files that fail their checksums) is trained
 /// again: that is how a rerun repairs a damaged folder.
+/// The training of `spec` in `dir` if the folder holds it, complete: what
+/// [`train_cell`] would load instead of training; `None` otherwise.
+pub(crate) fn load_cell(dir: &Path, spec: &TrainSpec) -> Result<Option<Trained>, TrainError> {
+    reuse(dir, spec, &spec.to_toml())
+}
+
 fn reuse(dir: &Path, spec: &TrainSpec, description: &str) -> Result<Option<Trained>, TrainError> {
     let train_path = dir.join(TRAIN_FILE);
     match fs::read_to_string(&train_path) {
