@@ -379,9 +379,14 @@ pub fn saved_experiment(dir: &Path) -> Result<Experiment> {
 
 /// Runs `cargo xtask merge`.
 pub fn merge(args: &MergeArgs) -> Result<()> {
+    let deadline = Instant::now() + Duration::from_secs(args.wait);
+    // A merge started with its workers (a Kubernetes Job) waits for the
+    // first of them to write the configuration, then for the units.
+    while Instant::now() < deadline && !args.dir.join("config.toml").is_file() {
+        std::thread::sleep(Duration::from_secs(2));
+    }
     let mut experiment = saved_experiment(&args.dir)?;
     let plan = Plan::of(&experiment)?;
-    let deadline = Instant::now() + Duration::from_secs(args.wait);
     while Instant::now() < deadline && !plan.not_done(&args.dir).is_empty() {
         std::thread::sleep(Duration::from_secs(2));
     }
