@@ -7,13 +7,13 @@
 use std::path::Path;
 use std::process::Command;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use pursuit_env::Scenario;
 use pursuit_experiments::{Method, MethodParams, builtin};
 use pursuit_replay::{EpisodeSpec, html, record, write_atomic};
 use pursuit_reward::RewardConfig;
 
-use crate::test::workspace_root;
+use crate::test::{run_command as run, workspace_root};
 
 /// The methods the page shows side by side: a heuristic pair and the planner.
 const METHODS: [&str; 3] = ["closest", "hungarian-greedy", "rollout"];
@@ -93,15 +93,4 @@ fn ensure(program: &str, packages: &[&str]) -> Result<()> {
 fn on_path(program: &str) -> bool {
     std::env::var_os("PATH")
         .is_some_and(|path| std::env::split_paths(&path).any(|dir| dir.join(program).is_file()))
-}
-
-fn run(command: &mut Command) -> Result<()> {
-    let shown = format!("{command:?}");
-    let status = command
-        .status()
-        .with_context(|| format!("could not start {shown}"))?;
-    if !status.success() {
-        bail!("{shown} failed ({status})");
-    }
-    Ok(())
 }

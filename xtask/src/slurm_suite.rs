@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, bail};
 use pursuit_experiments::run_differences;
 
-use crate::test::workspace_root;
+use crate::test::{run_command as run, workspace_root};
 
 /// The smoke grid's configuration, relative to the workspace root.
 const CONFIG: &str = "configs/cluster-smoke.toml";
@@ -227,15 +227,4 @@ fn show_logs(run: &Path) {
             eprintln!("{line}");
         }
     }
-}
-
-fn run(command: &mut Command) -> Result<()> {
-    let shown = format!("{command:?}");
-    let status = command
-        .status()
-        .with_context(|| format!("could not start {shown}"))?;
-    if !status.success() {
-        bail!("{shown} failed ({status})");
-    }
-    Ok(())
 }

@@ -238,8 +238,8 @@ fn array_script(spec: &Spec, phase: Phase, array: Array) -> String {
         extra.push("--unit-list".to_owned());
         extra.push(list.display().to_string());
     }
-    let args = spec.worker.args(phase, "$SHARD", array.shards, &extra);
-    let command = command_line(&spec.worker.program, &args).replace("$SHARD/", "\"$SHARD\"/");
+    let args = spec.worker.args(phase, "\"$SHARD\"", array.shards, &extra);
+    let command = command_line(&spec.worker.program, &args);
     write!(
         text,
         "\n# {phase} shards {first}..{last} of {shards}: shard = {offset} + array index.\n\

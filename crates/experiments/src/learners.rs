@@ -193,6 +193,40 @@ pub struct TrainingJob {
     pub fly_mix: Vec<usize>,
 }
 
+impl TrainingJob {
+    /// What the job trains, from the experiment's learner parameters.
+    pub(crate) fn spec(&self, params: &MethodParams) -> Result<TrainSpec, ConfigError> {
+        let learner = Learner::from_name(&self.method).expect("a learned method's name");
+        Ok(TrainSpec {
+            learner: learner_config(learner, params, &self.fly_mix)?,
+            scenario: self.scenario,
+            seed: self.seed,
+        })
+    }
+
+    /// A failure of the job's training, naming the job.
+    pub(crate) fn error(&self, source: TrainError) -> LearnersError {
+        LearnersError::Train {
+            method: self.method.clone(),
+            spiders: self.scenario.spiders(),
+            flies: self.scenario.flies(),
+            source,
+        }
+    }
+
+    /// The job's training, done into `dir`.
+    pub(crate) fn finished(&self, dir: PathBuf, trained: Trained) -> CellTraining {
+        CellTraining {
+            method: self.method.clone(),
+            seed: self.seed,
+            scenario: self.scenario,
+            fly_mix: self.fly_mix.clone(),
+            dir,
+            trained,
+        }
+    }
+}
+
 /// Trains every learned method on every cell of `experiment` (cells side by
 /// side on the configured threads; finished cells are loaded), or loads
 /// them from `[training] models`, and puts the methods in place for
@@ -323,30 +357,11 @@ pub(crate) fn train_models(
             &job.scenario,
             &job.fly_mix,
         );
-        let learner = Learner::from_name(&job.method).expect("a learned method's name");
-        let spec = TrainSpec {
-            learner: learner_config(learner, &config.params, &job.fly_mix)?,
-            scenario: job.scenario,
-            seed: job.seed,
-        };
-        let trained =
-            train_cell(&dir, &spec, &mut |p| progress.point(index, p)).map_err(|source| {
-                LearnersError::Train {
-                    method: job.method.clone(),
-                    spiders: job.scenario.spiders(),
-                    flies: job.scenario.flies(),
-                    source,
-                }
-            })?;
+        let spec = job.spec(&config.params)?;
+        let trained = train_cell(&dir, &spec, &mut |p| progress.point(index, p))
+            .map_err(|source| job.error(source))?;
         progress.trained(index, &trained);
-        Ok(CellTraining {
-            method: job.method.clone(),
-            seed: job.seed,
-            scenario: job.scenario,
-            fly_mix: job.fly_mix.clone(),
-            dir,
-            trained,
-        })
+        Ok(job.finished(dir, trained))
     };
     pool.broadcast(|_| {
         while let Some(&index) = order.get(next.fetch_add(1, Ordering::Relaxed)) {

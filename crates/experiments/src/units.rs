@@ -27,7 +27,7 @@
 //! (`flock`, released by the kernel however the process ends), so two
 //! workers given the same unit take turns and the second finds it done.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeSet, HashMap};
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -45,16 +45,15 @@ use thiserror::Error;
 
 use crate::config::{ConfigError, Experiment, ExperimentConfig};
 use crate::eval::{CellResult, EpisodeResult};
-use crate::learned::Learner;
 use crate::learners::{
     CellTraining, Layout, LearnersError, TrainingJob, cell_dir, install_trainings, learned_methods,
-    learner_config, longest_first, training_jobs,
+    longest_first, training_jobs,
 };
 use crate::runner::{
     CellOutcome, Optimum, Progress, RunResults, evaluate_cell, method_names, rules_label,
     solve_optimum, wants_optimum,
 };
-use crate::training::{TrainError, TrainSpec, load_cell, train_cell};
+use crate::training::{TrainSpec, load_cell, train_cell};
 
 /// The folder of the units' records inside a run folder.
 pub const UNITS_DIR: &str = "units";
@@ -304,12 +303,7 @@ impl Plan {
         let mut work = Vec::new();
         let mut specs = Vec::new();
         for (j, job) in jobs.iter().enumerate() {
-            let learner = Learner::from_name(&job.method).expect("a learned method's name");
-            let spec = TrainSpec {
-                learner: learner_config(learner, &config.params, &job.fly_mix)?,
-                scenario: job.scenario,
-                seed: job.seed,
-            };
+            let spec = job.spec(&config.params)?;
             let hash = digest(&json!({
                 "kind": "train",
                 "method": job.method,
@@ -734,16 +728,20 @@ pub fn run_units(
         .copied()
         .filter(|&u| plan.units[u].kind != UnitKind::Train)
         .collect();
-    let ready = |u: usize| {
-        plan.units[u].depends_on.iter().all(|d| {
-            plan.position(d)
-                .is_some_and(|d| plan.state(out, d).is_done())
-        })
-    };
     let deadline = Instant::now() + wait;
     let (ready_units, waiting) = loop {
+        // Each training's files are checked once per pass, not once per
+        // evaluation of its models.
+        let mut trained: HashMap<usize, bool> = HashMap::new();
         let (ready_units, waiting): (Vec<usize>, Vec<usize>) =
-            rest.iter().copied().partition(|&u| ready(u));
+            rest.iter().copied().partition(|&u| {
+                plan.units[u].depends_on.iter().all(|d| {
+                    let d = plan.position(d).expect("dependencies are in the plan");
+                    *trained
+                        .entry(d)
+                        .or_insert_with(|| plan.state(out, d).is_done())
+                })
+            });
         if waiting.is_empty() || Instant::now() >= deadline {
             break (ready_units, waiting);
         }
@@ -885,7 +883,7 @@ fn run_training(
     let trained = train_cell(&dir, &plan.specs[j], &mut |p| {
         progress.training_point(description, p)
     })
-    .map_err(|source| train_error(job, source))?;
+    .map_err(|source| job.error(source))?;
     let mut files = files_below(out, &dir)?;
     files.push(write_outcome(
         out,
@@ -897,15 +895,6 @@ fn run_training(
     let seconds = start.elapsed().as_secs_f64();
     mark_done(out, description, &files, seconds)?;
     Ok(Some(seconds))
-}
-
-fn train_error(job: &TrainingJob, source: TrainError) -> UnitsError {
-    UnitsError::Learners(LearnersError::Train {
-        method: job.method.clone(),
-        spiders: job.scenario.spiders(),
-        flies: job.scenario.flies(),
-        source,
-    })
 }
 
 /// The training of a done training unit, loaded from its folder.
@@ -922,21 +911,14 @@ fn load_training(
     let dir = plan.training_dir(out, unit).expect("a training unit");
     let id = &plan.units[unit].id;
     let mut trained = load_cell(&dir, &plan.specs[j])
-        .map_err(|source| train_error(job, source))?
+        .map_err(|source| job.error(source))?
         .ok_or_else(|| UnitsError::Outcome {
             id: id.clone(),
             why: format!("{} does not hold its training", dir.display()),
         })?;
     let outcome: TrainOutcome = read_outcome(out, id)?;
     trained.reused = outcome.reused;
-    Ok(CellTraining {
-        method: job.method.clone(),
-        seed: job.seed,
-        scenario: job.scenario,
-        fly_mix: job.fly_mix.clone(),
-        dir,
-        trained,
-    })
+    Ok(job.finished(dir, trained))
 }
 
 fn read_outcome<T: for<'de> Deserialize<'de>>(out: &Path, id: &str) -> Result<T, UnitsError> {
