@@ -9,6 +9,12 @@
 //! when the requirement list below changes. The wheel is rebuilt every run
 //! (cargo makes that a no-op when nothing changed) and reinstalled without
 //! its dependencies.
+//!
+//! The wheel is built in the profile this program was built in ([`PROFILE`]):
+//! `cargo xtask test` builds it in release, reusing xtask's release build;
+//! `.ci/run` runs the suites from a dev build of xtask, so the module reuses
+//! the dependencies `cargo test --workspace` compiled (the shared features
+//! are unified by `pursuit-hack`).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -25,6 +31,14 @@ const REQUIREMENTS: &[&str] = &[
     "pytest>=7",
     "maturin>=1.9,<2",
 ];
+
+/// The cargo profile of the wheel: this program's own (`dev` when it was
+/// built with debug assertions, as the dev profile is, else `release`).
+const PROFILE: &str = if cfg!(debug_assertions) {
+    "dev"
+} else {
+    "release"
+};
 
 /// Runs the suite.
 pub fn suite() -> Result<()> {
@@ -51,7 +65,8 @@ pub fn suite() -> Result<()> {
         &maturin,
         &[
             "build",
-            "--release",
+            "--profile",
+            PROFILE,
             "--quiet",
             "--manifest-path",
             "crates/python/Cargo.toml",

@@ -1,4 +1,5 @@
 //! Nothing to use: this crate exists for its `Cargo.toml`, which enables on
-//! the dependencies shared by `xtask` and `pursuit-python` every feature that
-//! either enables, so that both build them identically and one release build
-//! serves both (see the manifest).
+//! the dependencies shared by `xtask`, `pursuit-python` and the workspace's
+//! dev-dependencies every feature that any of them enables, so that all
+//! build them identically and one build per profile serves all (see the
+//! manifest).
