@@ -179,14 +179,30 @@ impl<N> BestModel<N> {
         stop
     }
 
-    /// `(best, best_step)`, or `(last, steps)` when no mean was measured.
-    pub(crate) fn finish(self, last: &N, steps: u64) -> (N, u64)
+    /// The finished run, `last` being the network after `steps` steps: the
+    /// best network (`last` when no mean was measured) and `last`, each
+    /// made a model by `model`.
+    pub(crate) fn into_training<M>(
+        self,
+        last: N,
+        steps: u64,
+        curve: Vec<CurvePoint>,
+        steps_per_fly_count: Vec<(usize, u64)>,
+        model: impl Fn(N) -> M,
+    ) -> Training<M>
     where
         N: Clone,
     {
-        match (self.best, self.stopping.best()) {
+        let (best, best_step) = match (self.best, self.stopping.best()) {
             (Some(best), Some((_, at))) => (best, at),
             _ => (last.clone(), steps),
+        };
+        Training {
+            best: model(best),
+            best_step,
+            last: model(last),
+            curve,
+            steps_per_fly_count,
         }
     }
 }

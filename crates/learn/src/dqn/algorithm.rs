@@ -90,20 +90,13 @@ pub fn train(
             }
         }
     }
-    let last = online.valid();
-    let (best, best_step) = best.finish(&last, run.steps);
     let model = |net| DqnModel {
         net,
         spec: spec.clone(),
         shape: shape.clone(),
     };
-    Ok(Training {
-        best: model(best),
-        best_step,
-        last: model(last),
-        curve,
-        steps_per_fly_count: run.venv.steps_per_fly_count(),
-    })
+    let counts = run.venv.steps_per_fly_count();
+    Ok(best.into_training(online.valid(), run.steps, curve, counts, model))
 }
 
 /// The state of a run between environment steps.

@@ -69,20 +69,13 @@ pub fn train(
             break;
         }
     }
-    let last = net.valid();
-    let (best, best_step) = best.finish(&last, run.steps);
     let model = |net| MappoModel {
         net,
         spec: spec.clone(),
         shape: shape.clone(),
     };
-    Ok(Training {
-        best: model(best),
-        best_step,
-        last: model(last),
-        curve,
-        steps_per_fly_count: run.venv.steps_per_fly_count(),
-    })
+    let counts = run.venv.steps_per_fly_count();
+    Ok(best.into_training(net.valid(), run.steps, curve, counts, model))
 }
 
 /// Mean losses of an update's last epoch: policy, value, entropy.
