@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pursuit_env::Scenario;
@@ -12,7 +12,7 @@ use pursuit_experiments::{
     Summary, TrainSpec, Trained, builtin, check_episodes, evaluate, lock_folder, train_cell,
 };
 use pursuit_learn::dqn::DqnConfig;
-use pursuit_learn::mappo::{MappoConfig, Sampling};
+use pursuit_learn::mappo::{Architecture, MappoConfig, Sampling};
 use pursuit_learn::{Backend, CurvePoint};
 use pursuit_reward::{RewardConfig, Scheme};
 
@@ -43,6 +43,13 @@ pub struct TrainArgs {
     /// configuration's, 100,000; 0 trains the whole budget).
     #[arg(long)]
     patience: Option<u64>,
+    /// MAPPO's architecture: slots (a model per spider count and grid) or
+    /// set (one model for any spider and fly count and grid). Without
+    /// `--config`, `set` trains configs/mappo-set.toml: one model on every
+    /// cell of spider counts 1–4 × fly counts 1–10, saved as the
+    /// `--spiders × --flies` cell's training folder.
+    #[arg(long, value_parser = cli::kebab::<Architecture>)]
+    architecture: Option<Architecture>,
     /// Training seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -106,11 +113,16 @@ fn learner_config(args: &TrainArgs) -> Result<LearnerConfig> {
     };
     Ok(match learner {
         Learner::Mappo => {
-            let config = match &text {
-                Some(text) => MappoConfig::from_toml(text).with_context(context)?,
-                None => MappoConfig::default(),
+            let mut config = match (&text, args.architecture) {
+                (Some(text), _) => MappoConfig::from_toml(text).with_context(context)?,
+                (None, Some(Architecture::Set)) => MappoConfig::one_model(),
+                (None, _) => MappoConfig::default(),
             };
+            config.architecture = args.architecture.unwrap_or(config.architecture);
             LearnerConfig::Mappo(apply!(config, o).check().with_context(context)?)
+        }
+        Learner::Dqn if args.architecture.is_some() => {
+            bail!("--architecture applies to --method mappo only (DQN has one architecture)")
         }
         Learner::Dqn => {
             let config = match &text {
@@ -135,10 +147,14 @@ pub fn prepare(args: &TrainArgs) -> Result<(TrainSpec, PathBuf)> {
     let rules = cli::rules(&args.rules).context("--rules")?;
     let scenario = Scenario::new(rules, args.spiders, args.flies)
         .with_context(|| format!("--spiders {} --flies {}", args.spiders, args.flies))?;
+    let name = match &learner {
+        LearnerConfig::Mappo(c) if c.architecture == Architecture::Set => "mappo-set",
+        _ => args.method.name(),
+    };
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from(format!(
             "runs/train/{}-{}x{}-{}-s{}",
-            args.method.name(),
+            name,
             args.spiders,
             args.flies,
             scheme.name(),

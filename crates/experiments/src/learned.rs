@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use pursuit_env::{Policy, Scenario};
 use pursuit_learn::dqn::DqnModel;
-use pursuit_learn::mappo::{MappoModel, Sampling};
+use pursuit_learn::mappo::{self, Architecture, MappoModel, Sampling, SetModel};
 use pursuit_learn::{LearnError, OtherRules};
 
 use crate::method::{Method, MethodError};
@@ -46,6 +46,9 @@ impl Learner {
 pub enum LearnedModel {
     /// A MAPPO model.
     Mappo(MappoModel),
+    /// A set-architecture MAPPO model: one model for any spider and fly
+    /// count and any grid of its action set.
+    MappoSet(SetModel),
     /// A DQN model.
     Dqn(DqnModel),
 }
@@ -54,7 +57,10 @@ impl LearnedModel {
     /// Loads the model folder `dir`, made by `learner`.
     pub fn load(learner: Learner, dir: &Path) -> Result<LearnedModel, LearnError> {
         Ok(match learner {
-            Learner::Mappo => LearnedModel::Mappo(MappoModel::load(dir)?),
+            Learner::Mappo => match mappo::architecture_of(dir)? {
+                Architecture::Slots => LearnedModel::Mappo(MappoModel::load(dir)?),
+                Architecture::Set => LearnedModel::MappoSet(SetModel::load(dir)?),
+            },
             Learner::Dqn => LearnedModel::Dqn(DqnModel::load(dir)?),
         })
     }
@@ -63,6 +69,7 @@ impl LearnedModel {
     pub fn trained_on(&self) -> (usize, usize) {
         match self {
             LearnedModel::Mappo(m) => (m.spec.spiders, m.spec.flies),
+            LearnedModel::MappoSet(m) => (m.spec.spiders, m.spec.flies),
             LearnedModel::Dqn(m) => (m.spec.spiders, m.spec.flies),
         }
     }
@@ -81,6 +88,7 @@ impl LearnedModel {
     ) -> Result<(), LearnError> {
         match self {
             LearnedModel::Mappo(m) => m.spec.check_with(scenario, other_rules),
+            LearnedModel::MappoSet(m) => m.spec.check_with(scenario, other_rules),
             LearnedModel::Dqn(m) => m.spec.check_with(scenario, other_rules),
         }
     }
@@ -104,6 +112,9 @@ impl LearnedModel {
     ) -> Result<Box<dyn Policy + Send>, LearnError> {
         Ok(match self {
             LearnedModel::Mappo(m) => Box::new(m.policy_with(scenario, sampling, other_rules)?),
+            LearnedModel::MappoSet(m) => {
+                Box::new(m.policy_with(scenario, sampling, other_rules)?)
+            }
             LearnedModel::Dqn(m) => Box::new(m.policy_with(scenario, other_rules)?),
         })
     }

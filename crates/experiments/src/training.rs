@@ -24,7 +24,7 @@ use std::time::Instant;
 
 use pursuit_env::{RulesFile, Scenario};
 use pursuit_learn::dqn::{self, DqnConfig, ValidDqnConfig};
-use pursuit_learn::mappo::{self, MappoConfig, ValidMappoConfig};
+use pursuit_learn::mappo::{self, Architecture, MappoConfig, ValidMappoConfig};
 use pursuit_learn::{CurvePoint, LearnError, Timing, Versions};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -209,6 +209,16 @@ pub fn train_cell(
         progress(point);
     };
     let (model, last, best_step, steps_per_fly_count, curve) = match &spec.learner {
+        LearnerConfig::Mappo(config) if config.architecture == Architecture::Set => {
+            let t = mappo::set::train(config, spec.scenario, spec.seed, progress)?;
+            t.best.save(dir.join(MODEL_DIR))?;
+            t.last.save(dir.join(LAST_DIR))?;
+            let (best, last) = (
+                LearnedModel::MappoSet(t.best),
+                LearnedModel::MappoSet(t.last),
+            );
+            (best, last, t.best_step, t.steps_per_fly_count, t.curve)
+        }
         LearnerConfig::Mappo(config) => {
             let t = mappo::train(config, spec.scenario, spec.seed, progress)?;
             t.best.save(dir.join(MODEL_DIR))?;

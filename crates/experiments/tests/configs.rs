@@ -62,6 +62,9 @@ fn learner_and_ablation_tomls_are_the_defaults() {
     let read = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap();
     let mappo = pursuit_learn::MappoConfig::from_toml(&read("mappo.toml")).unwrap();
     assert_eq!(mappo, pursuit_learn::MappoConfig::default());
+    let set = pursuit_learn::MappoConfig::from_toml(&read("mappo-set.toml")).unwrap();
+    assert_eq!(set, pursuit_learn::MappoConfig::one_model());
+    set.check().unwrap();
     let dqn = pursuit_learn::dqn::DqnConfig::from_toml(&read("dqn.toml")).unwrap();
     assert_eq!(dqn, pursuit_learn::dqn::DqnConfig::default());
     let ablation = pursuit_experiments::AblationConfig::from_toml(&read("ablation.toml")).unwrap();

@@ -344,7 +344,8 @@ impl<C: LearnerParams> ModelSpec<C> {
 
     /// Whether the model can serve `scenario`: always the same spider
     /// count, grid and action set, and no more flies than its fly slots
-    /// (else [`LearnError::Incompatible`]); and unless `other_rules` allows
+    /// (else [`LearnError::Incompatible`]; a model that serves any size,
+    /// `LearnerParams::any_size`, needs only the same action set); and unless `other_rules` allows
     /// it, the same dynamics: spider collisions, both capture rules, fly
     /// moves and the step limit (else [`LearnError::OtherRules`]). Those
     /// leave the observations' meaning intact but not what the policy
@@ -399,7 +400,16 @@ impl<C: LearnerParams> ModelSpec<C> {
 
     fn check_shape(&self, scenario: &Scenario) -> Result<(), LearnError> {
         let (a, b) = (&self.rules, scenario.rules());
-        let why = if scenario.spiders() != self.spiders {
+        let any_size = self.config.any_size();
+        let why = if any_size && a.action_count() != b.action_count() {
+            Some(format!(
+                "it chooses among {} actions, these rules have {}",
+                a.action_count(),
+                b.action_count()
+            ))
+        } else if any_size {
+            None
+        } else if scenario.spiders() != self.spiders {
             Some(format!(
                 "it has one {} per spider for {} spiders, not {}",
                 C::PER_SPIDER,

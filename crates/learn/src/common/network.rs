@@ -25,7 +25,7 @@ pub enum Activation {
 }
 
 impl Activation {
-    fn apply<const D: usize>(self, x: Tensor<D>) -> Tensor<D> {
+    pub(crate) fn apply<const D: usize>(self, x: Tensor<D>) -> Tensor<D> {
         match self {
             Activation::Tanh => x.tanh(),
             Activation::Relu => burn::tensor::activation::relu(x),
@@ -33,7 +33,7 @@ impl Activation {
     }
 
     /// The orthogonal-initialisation gain of hidden layers (PyTorch's `calculate_gain`).
-    fn gain(self) -> f32 {
+    pub(crate) fn gain(self) -> f32 {
         match self {
             Activation::Tanh => 5.0 / 3.0,
             Activation::Relu => std::f32::consts::SQRT_2,

@@ -74,6 +74,13 @@ pub trait LearnerParams: Clone + Serialize + DeserializeOwned {
     /// names the first offending key.
     fn validate_own(&self) -> Result<(), ParamsError>;
 
+    /// Whether a model of this configuration serves scenarios of any
+    /// spider and fly count and any grid (MAPPO's set architecture), not
+    /// only its training shape.
+    fn any_size(&self) -> bool {
+        false
+    }
+
     /// The observation switches.
     fn obs(&self) -> &ObsSwitches {
         self.shared().obs

@@ -318,7 +318,7 @@ pub(crate) fn forward_values(
     host(net.values(shape, input))
 }
 
-fn host(tensor: Tensor<2>) -> Vec<f32> {
+pub(crate) fn host(tensor: Tensor<2>) -> Vec<f32> {
     tensor
         .into_data()
         .try_into_vec::<f32>()
@@ -350,7 +350,7 @@ pub(crate) fn sample(logp: &[f32], rng: &mut SimRng) -> usize {
 }
 
 /// Fisher–Yates.
-fn shuffle(indices: &mut [usize], rng: &mut SimRng) {
+pub(crate) fn shuffle(indices: &mut [usize], rng: &mut SimRng) {
     for i in (1..indices.len()).rev() {
         let j = rng.random_range(0..=i);
         indices.swap(i, j);

@@ -41,6 +41,30 @@ pub enum Credit {
     Team,
 }
 
+/// How the actors and the critic read what they see.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Architecture {
+    /// SPEC section 5's fixed-width observations: one actor input per
+    /// spider count, fly slots up to `max_flies` (read through the
+    /// fly-slot encoder), a perceptron critic on the global state. A model
+    /// serves one spider count on one grid.
+    #[default]
+    Slots,
+    /// Sets of entity tokens (`mappo::set`): each spider sees itself, the
+    /// other spiders and the active flies through a permutation-invariant
+    /// encoder shared by every spider, so one model serves any number of
+    /// spiders and flies on any grid of the same action set. Trains on
+    /// `spider_mix` × `fly_mix`.
+    Set,
+}
+
+impl Architecture {
+    fn is_slots(&self) -> bool {
+        *self == Architecture::Slots
+    }
+}
+
 /// Every MAPPO setting; see the module documentation. Defaults are the
 /// paper's where it gives one (learning rate, clip, γ, λ, steps per update,
 /// epochs, minibatch, budget, patience) and common PPO practice elsewhere.
@@ -114,6 +138,18 @@ pub struct MappoConfig {
     /// Reward scheme and weights (`[reward] scheme = "hungarian"`, the
     /// paper's method; `"closest"`, `"baseline"`).
     pub reward: RewardConfig,
+    /// How the networks read the world (default `"slots"`; `"set"` for
+    /// one model over every team and swarm size, see [`Architecture`]).
+    /// Under `"set"` one network serves every spider (`actors` does not
+    /// apply) and `fly_encoder` is the width of the entity encoders.
+    #[serde(skip_serializing_if = "Architecture::is_slots")]
+    pub architecture: Architecture,
+    /// Spider counts of the training episodes (`architecture = "set"`
+    /// only): `envs` is split evenly between them, so each gets an equal
+    /// share of the steps, and within each the fly counts of `fly_mix`
+    /// get equal shares; empty: the training scenario's count.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub spider_mix: Vec<usize>,
 }
 
 impl Default for MappoConfig {
@@ -144,6 +180,8 @@ impl Default for MappoConfig {
             obs: ObsSwitches::default(),
             fly_mix: Vec::new(),
             reward: RewardConfig::default(),
+            architecture: Architecture::Slots,
+            spider_mix: Vec::new(),
         }
     }
 }
@@ -171,6 +209,28 @@ impl Valid<MappoConfig> {
 }
 
 impl MappoConfig {
+    /// The set architecture's one-model defaults (`configs/mappo-set.toml`):
+    /// every cell of the experiment grid, spider counts 1–4 × fly counts
+    /// 1–10, in one model. Forty environments (ten per spider count, one
+    /// per fly count), so an update of 4,000 steps holds 100 steps of each;
+    /// 32 minibatches per pass, as the per-cell default; the per-cell
+    /// budget (1,000,000 steps, a quarter of what the four per-spider-count
+    /// models of the grid take together) and twice its patience, since the
+    /// criterion averages forty cells.
+    pub fn one_model() -> MappoConfig {
+        MappoConfig {
+            architecture: Architecture::Set,
+            spider_mix: vec![1, 2, 3, 4],
+            fly_mix: (1..=10).collect(),
+            envs: 40,
+            steps_per_update: 4000,
+            minibatch: 125,
+            total_steps: 1_000_000,
+            patience: 200_000,
+            ..MappoConfig::default()
+        }
+    }
+
     /// Parses a TOML configuration without checking its values.
     pub fn from_toml(text: &str) -> Result<MappoConfig, MappoParamsError> {
         params::from_toml(text)
@@ -210,6 +270,10 @@ impl LearnerParams for MappoConfig {
         &mut self.obs
     }
 
+    fn any_size(&self) -> bool {
+        self.architecture == Architecture::Set
+    }
+
     fn validate_own(&self) -> Result<(), MappoParamsError> {
         let c = self;
         positive("clip", c.clip)?;
@@ -230,6 +294,37 @@ impl LearnerParams for MappoConfig {
         widths("actor_hidden", &c.actor_hidden)?;
         widths("critic_hidden", &c.critic_hidden)?;
         non_negative("entropy_coef", c.entropy_coef)?;
-        positive("value_coef", c.value_coef)
+        positive("value_coef", c.value_coef)?;
+        let set = c.architecture == Architecture::Set;
+        require(
+            "spider_mix",
+            format!("{:?}", c.spider_mix),
+            set || c.spider_mix.is_empty(),
+            "empty unless `architecture = \"set\"` (a slots model serves one spider count)",
+        )?;
+        let distinct = c
+            .spider_mix
+            .iter()
+            .enumerate()
+            .all(|(i, n)| *n >= 1 && !c.spider_mix[..i].contains(n));
+        require(
+            "spider_mix",
+            format!("{:?}", c.spider_mix),
+            distinct,
+            "distinct spider counts ≥ 1 (each gets an equal share of the steps)",
+        )?;
+        require(
+            "fly_encoder",
+            c.fly_encoder,
+            !set || c.fly_encoder >= 1,
+            "at least 1 under `architecture = \"set\"` (the width of its entity encoders)",
+        )?;
+        let groups = c.spider_mix.len().max(1);
+        require(
+            "envs",
+            c.envs,
+            c.envs.is_multiple_of(groups) && c.envs / groups >= c.fly_mix.len().max(1),
+            "a multiple of the number of counts in `spider_mix`, with at least as many environments per spider count as counts in `fly_mix`",
+        )
     }
 }

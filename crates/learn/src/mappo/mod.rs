@@ -20,9 +20,13 @@ pub mod hyperparams;
 pub mod loss;
 pub mod model;
 pub mod policy;
+pub mod set;
 
 pub use algorithm::train;
 pub use errors::MappoParamsError;
-pub use hyperparams::{ActorSharing, Credit, MappoConfig, ObsSwitches, ValidMappoConfig};
-pub use model::{ActorNet, MappoModel, MappoNet, ModelSpec, NetShape};
+pub use hyperparams::{
+    ActorSharing, Architecture, Credit, MappoConfig, ObsSwitches, ValidMappoConfig,
+};
+pub use model::{ActorNet, MappoModel, MappoNet, ModelSpec, NetShape, architecture_of};
 pub use policy::{MappoPolicy, Sampling};
+pub use set::{SetModel, SetPolicy};

@@ -9,7 +9,7 @@ use burn::module::Module;
 use burn::tensor::{Device, Tensor};
 use pursuit_env::SimRng;
 
-use super::hyperparams::{ActorSharing, Credit, MappoConfig};
+use super::hyperparams::{ActorSharing, Architecture, Credit, MappoConfig};
 use crate::common::folder;
 use crate::common::network::{BankShape, MlpBank, SlotEncoder, SlotLayout, SlotMlp};
 use crate::error::LearnError;
@@ -194,7 +194,20 @@ impl MappoModel {
     }
 }
 
+/// The architecture of the MAPPO model folder `dir` (which of
+/// [`MappoModel::load`] and [`SetModel::load`](super::set::SetModel::load)
+/// reads it).
+pub fn architecture_of(dir: impl AsRef<Path>) -> Result<Architecture, LearnError> {
+    Ok(ModelSpec::read(dir.as_ref())?.config.architecture)
+}
+
 fn load_with(dir: &Path, spec: ModelSpec, device: &Device) -> Result<MappoModel, LearnError> {
+    if spec.config.architecture != Architecture::Slots {
+        return Err(LearnError::ModelToml {
+            path: dir.join(SPEC_FILE),
+            message: "this is a set-architecture MAPPO model: load it with SetModel::load".into(),
+        });
+    }
     let shape = spec.shape()?;
     let net = folder::load_weights(dir, MappoNet::zeros(&shape, device))?;
     Ok(MappoModel { net, spec, shape })

@@ -6,6 +6,7 @@ mod gae;
 mod loss;
 mod model;
 mod plumbing;
+mod set;
 #[path = "../support/mod.rs"]
 mod support;
 mod training;
