@@ -173,6 +173,7 @@ const SUBCOMMANDS: &[(&str, &[Flag])] = &[
             ("--reward", Some(WORDS)),
             ("--steps", Some(NUMBERS)),
             ("--patience", Some(NUMBERS)),
+            ("--architecture", Some(WORDS)),
             ("--seed", Some(NUMBERS)),
             ("--config", Some(CONFIGS)),
             ("--backend", Some(WORDS)),
@@ -307,6 +308,8 @@ const WORDS: &[&str] = &[
     "episode",
     "joint",
     "agent-by-agent",
+    "set",
+    "slots",
     "rust",
     "nope",
     "",
@@ -400,7 +403,9 @@ fn check_line(words: &[String], counts: &mut Counts) -> Result<(), TestCaseError
         | Command::Slurm(_)
         | Command::K8s(_)
         | Command::Test(_)
-        | Command::Fuzz(_) => Ok(()),
+        | Command::Fuzz(_)
+        | Command::Versus(_)
+        | Command::Generalise(_) => Ok(()),
     };
     match checked {
         Ok(()) => counts.lines_ok += 1,
@@ -466,6 +471,11 @@ const FILES: &[(&str, Kind, &str)] = &[
         include_str!("../../configs/seeds10.toml"),
     ),
     (
+        "configs/one-model.toml",
+        Kind::Experiment,
+        include_str!("../../configs/one-model.toml"),
+    ),
+    (
         "configs/ablation.toml",
         Kind::Ablation,
         include_str!("../../configs/ablation.toml"),
@@ -474,6 +484,11 @@ const FILES: &[(&str, Kind, &str)] = &[
         "configs/mappo.toml",
         Kind::Mappo,
         include_str!("../../configs/mappo.toml"),
+    ),
+    (
+        "configs/mappo-set.toml",
+        Kind::Mappo,
+        include_str!("../../configs/mappo-set.toml"),
     ),
     (
         "configs/dqn.toml",

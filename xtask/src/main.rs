@@ -11,12 +11,14 @@ mod eval;
 mod exact;
 mod experiments;
 mod fuzz;
+mod generalise;
 mod python;
 mod replay;
 mod slurm_suite;
 mod test;
 mod train;
 mod units;
+mod versus;
 
 use clap::{Parser, Subcommand};
 
@@ -60,6 +62,12 @@ enum Command {
     K8s(cluster::K8sArgs),
     /// Run every test suite of the project (what CI runs).
     Test(test::TestArgs),
+    /// Evaluate a learned model, with no retraining, on scenarios outside its
+    /// training mix beside the planners (configs/generalise.toml).
+    Generalise(generalise::GeneraliseArgs),
+    /// Compare one run's method with another run's, cell by cell over
+    /// training seeds (bootstrap intervals, Holm-corrected tests).
+    Versus(versus::VersusArgs),
     /// Fuzz every subcommand's command line and the shipped configuration
     /// files (proptest), checking only: nothing is trained or written.
     Fuzz(fuzz::FuzzArgs),
@@ -79,5 +87,7 @@ fn main() -> anyhow::Result<()> {
         Command::K8s(args) => cluster::k8s(&args),
         Command::Test(args) => test::run(&args),
         Command::Fuzz(args) => fuzz::run(&args),
+        Command::Versus(args) => versus::run(&args),
+        Command::Generalise(args) => generalise::run(&args),
     }
 }

@@ -216,9 +216,16 @@ impl ExperimentConfig {
             if let Some(learner) = crate::Learner::from_name(name) {
                 let mix: Vec<usize> = match self.training.layout {
                     crate::Layout::PerCell => Vec::new(),
-                    crate::Layout::PerSpiderCount => self.flies.clone(),
+                    crate::Layout::PerSpiderCount | crate::Layout::OneModel => self.flies.clone(),
                 };
-                crate::learners::learner_config(learner, &self.params, &mix)?;
+                let one_model = self.training.layout == crate::Layout::OneModel
+                    && learner == crate::Learner::Mappo;
+                let spider_mix = if one_model {
+                    self.spiders.clone()
+                } else {
+                    Vec::new()
+                };
+                crate::learners::learner_config(learner, &self.params, &mix, &spider_mix)?;
             }
         }
         let mut methods = Vec::new();

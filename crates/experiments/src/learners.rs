@@ -16,7 +16,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use pursuit_env::{Policy, Scenario};
-use pursuit_learn::mappo::Sampling;
+use pursuit_learn::mappo::{Architecture, Sampling};
 use serde::{Deserialize, Serialize};
 
 use crate::config::{ConfigError, Experiment, ExperimentConfig, MethodRun};
@@ -38,6 +38,11 @@ pub enum Layout {
     /// which SPEC section 5's variable-object representation allows; the
     /// default (docs/DECISIONS.md says why).
     PerSpiderCount,
+    /// One MAPPO model for the whole grid, under the set architecture
+    /// (`[params.mappo] architecture = "set"`), trained on a mix of every
+    /// spider and fly count of the grid and serving every cell; a learner
+    /// without such an architecture (DQN) trains per spider count.
+    OneModel,
 }
 
 /// How learned methods get their models (`[training]`).
@@ -129,6 +134,8 @@ pub struct CellTraining {
     /// The fly counts trained on, one per training environment in turn
     /// (just the scenario's under `per-cell`).
     pub fly_mix: Vec<usize>,
+    /// The spider counts trained on (`one-model`); empty: the scenario's.
+    pub spider_mix: Vec<usize>,
     /// Its training folder.
     pub dir: PathBuf,
     /// The training (loaded if it was already done).
@@ -160,19 +167,23 @@ pub enum LearnersError {
 
 /// The folder of a training of `method` with `seed` in a run folder:
 /// `models/<method>/seed-<seed>/` and then `<N>x<M>` per cell,
-/// `<N>x<first>-<last>` for a fly mix.
+/// `<N>x<first>-<last>` for a fly mix, `<first>-<last>x<first>-<last>`
+/// for a spider mix too.
 pub fn cell_dir(
     out: &Path,
     method: &str,
     seed: u64,
     scenario: &Scenario,
     fly_mix: &[usize],
+    spider_mix: &[usize],
 ) -> PathBuf {
-    let flies = match fly_mix {
-        [] | [_] => scenario.flies().to_string(),
+    let range = |mix: &[usize], own: usize| match mix {
+        [] | [_] => own.to_string(),
         [first, .., last] => format!("{first}-{last}"),
     };
-    seed_dir(&out.join("models").join(method), seed).join(format!("{}x{flies}", scenario.spiders()))
+    let flies = range(fly_mix, scenario.flies());
+    let spiders = range(spider_mix, scenario.spiders());
+    seed_dir(&out.join("models").join(method), seed).join(format!("{spiders}x{flies}"))
 }
 
 /// The folder of one training seed's models below a method's folder.
@@ -191,6 +202,8 @@ pub struct TrainingJob {
     pub scenario: Scenario,
     /// The fly counts trained on (just the scenario's under `per-cell`).
     pub fly_mix: Vec<usize>,
+    /// The spider counts trained on (`one-model`); empty: the scenario's.
+    pub spider_mix: Vec<usize>,
 }
 
 impl TrainingJob {
@@ -198,10 +211,22 @@ impl TrainingJob {
     pub(crate) fn spec(&self, params: &MethodParams) -> Result<TrainSpec, ConfigError> {
         let learner = Learner::from_name(&self.method).expect("a learned method's name");
         Ok(TrainSpec {
-            learner: learner_config(learner, params, &self.fly_mix)?,
+            learner: learner_config(learner, params, &self.fly_mix, &self.spider_mix)?,
             scenario: self.scenario,
             seed: self.seed,
         })
+    }
+
+    /// The job's training folder in the run folder `out` (see [`cell_dir`]).
+    pub fn dir(&self, out: &Path) -> PathBuf {
+        cell_dir(
+            out,
+            &self.method,
+            self.seed,
+            &self.scenario,
+            &self.fly_mix,
+            &self.spider_mix,
+        )
     }
 
     /// A failure of the job's training, naming the job.
@@ -221,6 +246,7 @@ impl TrainingJob {
             seed: self.seed,
             scenario: self.scenario,
             fly_mix: self.fly_mix.clone(),
+            spider_mix: self.spider_mix.clone(),
             dir,
             trained,
         }
@@ -350,13 +376,7 @@ pub(crate) fn train_models(
         jobs.iter().map(|_| Mutex::new(None)).collect();
     let train_one = |index: usize| -> Result<CellTraining, LearnersError> {
         let job = &jobs[index];
-        let dir = cell_dir(
-            &config.out,
-            &job.method,
-            job.seed,
-            &job.scenario,
-            &job.fly_mix,
-        );
+        let dir = job.dir(&config.out);
         let spec = job.spec(&config.params)?;
         let trained = train_cell(&dir, &spec, &mut |p| progress.point(index, p))
             .map_err(|source| job.error(source))?;
@@ -465,15 +485,32 @@ pub fn training_jobs(experiment: &Experiment) -> Result<Vec<TrainingJob>, Config
                 seed,
                 scenario,
                 fly_mix,
+                spider_mix: Vec::new(),
             };
+            let most = config.flies.iter().copied().max().unwrap_or(1);
+            let one_model = config.training.layout == Layout::OneModel && method == "mappo";
+            if one_model {
+                let spiders = config.spiders.iter().copied().max().unwrap_or(1);
+                let scenario =
+                    Scenario::new(experiment.rules, spiders, most).map_err(|source| {
+                        ConfigError::Env {
+                            key: "flies",
+                            source,
+                        }
+                    })?;
+                jobs.push(TrainingJob {
+                    spider_mix: config.spiders.clone(),
+                    ..job(scenario, config.flies.clone())
+                });
+                continue;
+            }
             match config.training.layout {
                 Layout::PerCell => {
                     for &scenario in &experiment.scenarios {
                         jobs.push(job(scenario, vec![scenario.flies()]));
                     }
                 }
-                Layout::PerSpiderCount => {
-                    let most = config.flies.iter().copied().max().unwrap_or(1);
+                Layout::PerSpiderCount | Layout::OneModel => {
                     for &n in &config.spiders {
                         let scenario =
                             Scenario::new(experiment.rules, n, most).map_err(|source| {
@@ -492,11 +529,13 @@ pub fn training_jobs(experiment: &Experiment) -> Result<Vec<TrainingJob>, Config
 }
 
 /// The checked configuration of `learner` from `params`, training on
-/// `fly_mix` when it holds more than one count.
+/// `fly_mix` when it holds more than one count, and on `spider_mix` when
+/// it is not empty (MAPPO's set architecture only).
 pub(crate) fn learner_config(
     learner: Learner,
     params: &MethodParams,
     fly_mix: &[usize],
+    spider_mix: &[usize],
 ) -> Result<LearnerConfig, ConfigError> {
     let mix = if fly_mix.len() > 1 {
         fly_mix.to_vec()
@@ -507,6 +546,18 @@ pub(crate) fn learner_config(
         Learner::Mappo => {
             let mut config = params.mappo.clone();
             config.fly_mix = mix;
+            if !spider_mix.is_empty() {
+                if config.architecture != Architecture::Set {
+                    return Err(ConfigError::Invalid {
+                        key: "params.mappo",
+                        why: "`[training] layout = \"one-model\"` needs `architecture = \"set\"` \
+                              (the slots architecture serves one spider count; see \
+                              configs/mappo-set.toml)"
+                            .into(),
+                    });
+                }
+                config.spider_mix = spider_mix.to_vec();
+            }
             config
                 .check()
                 .map(LearnerConfig::Mappo)

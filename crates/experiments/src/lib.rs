@@ -29,6 +29,7 @@ mod seeds;
 mod stats;
 mod training;
 mod units;
+mod versus;
 
 pub use ablation::{
     Ablation, AblationConfig, AblationError, AblationProgress, AblationResults, VariantTraining,
@@ -80,4 +81,7 @@ pub use units::{
     DONE_FILE, MAX_SHARDS, OUTCOME_FILE, Plan, Shard, ShardReport, UNITS_DIR, Unit, UnitKind,
     UnitProgress, UnitState, UnitsError, collect_units, prepare_folder, run_units, unit_dir,
     unit_seconds,
+};
+pub use versus::{
+    CellVersus, MethodLengths, VersusError, compare_runs, markdown as versus_markdown, read_lengths,
 };

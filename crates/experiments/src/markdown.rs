@@ -407,6 +407,10 @@ fn training(md: &mut String, experiment: &Experiment) {
         crate::Layout::PerSpiderCount => {
             "One model per spider count, trained on a mix of the grid's fly counts"
         }
+        crate::Layout::OneModel => {
+            "One MAPPO model (set architecture) for the whole grid, trained on a mix of every \
+             spider and fly count; other learners one model per spider count"
+        }
     };
     let _ = writeln!(
         md,
@@ -427,12 +431,15 @@ fn training(md: &mut String, experiment: &Experiment) {
             [only] => only.to_string(),
             [] => "–".into(),
         };
+        let spiders = match t.spider_mix.as_slice() {
+            [first, .., last] => format!("{first}–{last}"),
+            _ => t.spiders.to_string(),
+        };
         let _ = writeln!(
             md,
-            "| {} | {} | {}×{flies} | {} | {:.0} s | {:.0} | {} | {} |",
+            "| {} | {} | {spiders}×{flies} | {} | {:.0} s | {:.0} | {} | {} |",
             t.method,
             t.seed,
-            t.spiders,
             t.steps,
             t.wall_seconds,
             t.steps as f64 / t.wall_seconds.max(1e-9),

@@ -103,6 +103,10 @@ pub struct TrainingRecord {
     pub spiders: usize,
     /// The fly counts it was trained on.
     pub flies: Vec<usize>,
+    /// The spider counts it was trained on (one model for several,
+    /// `layout = "one-model"`); absent when it serves `spiders` only.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub spider_mix: Vec<usize>,
     /// Environment steps trained.
     pub steps: u64,
     /// Wall time of the training in seconds (of the original run when reused).
@@ -131,6 +135,7 @@ pub fn training_records(experiment: &Experiment) -> Vec<TrainingRecord> {
                 } else {
                     t.fly_mix.clone()
                 },
+                spider_mix: t.spider_mix.clone(),
                 steps: last.map_or(0, |p| p.steps),
                 wall_seconds: t.trained.wall_seconds,
                 reused: t.trained.reused,

@@ -46,7 +46,7 @@ use thiserror::Error;
 use crate::config::{ConfigError, Experiment, ExperimentConfig};
 use crate::eval::{CellResult, EpisodeResult};
 use crate::learners::{
-    CellTraining, Layout, LearnersError, TrainingJob, cell_dir, install_trainings, learned_methods,
+    CellTraining, Layout, LearnersError, TrainingJob, install_trainings, learned_methods,
     longest_first, training_jobs,
 };
 use crate::runner::{
@@ -470,16 +470,7 @@ impl Plan {
     /// The folder a training unit writes its models into.
     fn training_dir(&self, out: &Path, unit: usize) -> Option<PathBuf> {
         match self.work[unit] {
-            Work::Train(j) => {
-                let job = &self.jobs[j];
-                Some(cell_dir(
-                    out,
-                    &job.method,
-                    job.seed,
-                    &job.scenario,
-                    &job.fly_mix,
-                ))
-            }
+            Work::Train(j) => Some(self.jobs[j].dir(out)),
             _ => None,
         }
     }
@@ -541,6 +532,10 @@ fn serves(layout: Layout, job: &TrainingJob, scenario: &pursuit_env::Scenario) -
     match layout {
         Layout::PerCell => job.scenario == *scenario,
         Layout::PerSpiderCount => job.scenario.spiders() == scenario.spiders(),
+        Layout::OneModel if !job.spider_mix.is_empty() => {
+            job.spider_mix.contains(&scenario.spiders())
+        }
+        Layout::OneModel => job.scenario.spiders() == scenario.spiders(),
     }
 }
 

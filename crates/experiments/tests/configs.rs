@@ -81,6 +81,7 @@ fn every_shipped_experiment_configuration_validates() {
         "learned-smoke.toml",
         "full-budget.toml",
         "seeds10.toml",
+        "one-model.toml",
     ] {
         let experiment = config(name)
             .validate()

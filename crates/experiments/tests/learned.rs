@@ -436,6 +436,67 @@ fn per_spider_count_trains_one_model_per_spider_count_for_every_fly_count() {
 }
 
 #[test]
+fn one_model_trains_one_set_model_for_the_whole_grid_and_serves_every_cell() {
+    let dir = temp("one-model");
+    let mut config = learned_grid(
+        &dir,
+        vec![1, 2],
+        vec![1, 3],
+        &["closest", "mappo", "dqn"],
+        pursuit_experiments::Layout::OneModel,
+    );
+    // A slots configuration cannot serve two spider counts: refused, named.
+    let err = config
+        .validate()
+        .err()
+        .expect("slots under one-model")
+        .to_string();
+    assert!(
+        err.contains("params.mappo") && err.contains("architecture"),
+        "{err}"
+    );
+    config.params.mappo.architecture = pursuit_learn::mappo::Architecture::Set;
+    let mut experiment = config.validate().unwrap();
+    let trainings =
+        pursuit_experiments::train_learned(&mut experiment, &Count(Default::default())).unwrap();
+    // MAPPO: one model for both spider counts; DQN: one per spider count.
+    let shapes: Vec<_> = trainings
+        .iter()
+        .map(|t| {
+            (
+                t.method.as_str(),
+                t.spider_mix.clone(),
+                t.scenario.spiders(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        shapes,
+        [
+            ("mappo", vec![1, 2], 2),
+            ("dqn", vec![], 1),
+            ("dqn", vec![], 2)
+        ]
+    );
+    assert!(
+        dir.join("models/mappo/seed-1/1-2x1-3/model/model.toml")
+            .is_file()
+    );
+    let results = pursuit_experiments::run(&experiment, &pursuit_experiments::Silent).unwrap();
+    assert_eq!(results.cells.len(), 12);
+    let files = pursuit_experiments::write_run(&dir, &experiment, &results, 0.0).unwrap();
+    assert!(!files.written.is_empty());
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("| mappo | 1 | 1–2×1–3 |"), "{report}");
+    // Served from the run folder instead of trained: the same cells.
+    assert_eq!(
+        lengths(&run_with_models_from(config, &dir)),
+        lengths(&results)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn trainings_do_not_depend_on_the_thread_count() {
     let run = |threads: usize| {
         let dir = temp(&format!("threads-{threads}"));
