@@ -448,14 +448,18 @@ fn training(md: &mut String, experiment: &Experiment) {
             if t.reused { "yes" } else { "no" }
         );
     }
-    let total: f64 = records
-        .iter()
-        .filter(|t| !t.reused)
-        .map(|t| t.wall_seconds)
-        .sum();
+    // A fold from +0, not `sum`: the sum of no f64 is −0, printed "-0".
+    let seconds = |reused: bool| -> f64 {
+        records
+            .iter()
+            .filter(|t| t.reused == reused)
+            .fold(0.0, |total, t| total + t.wall_seconds)
+    };
+    let (total, earlier) = (seconds(false), seconds(true));
     let _ = writeln!(
         md,
-        "\nTraining time of this run, summed over trainings: {total:.0} s.\n"
+        "\nTraining time of this run, summed over trainings: {total:.0} s (the reused \
+         trainings took {earlier:.0} s when they ran).\n"
     );
 }
 

@@ -488,6 +488,18 @@ fn one_model_trains_one_set_model_for_the_whole_grid_and_serves_every_cell() {
     assert!(!files.written.is_empty());
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(report.contains("| mappo | 1 | 1–2×1–3 |"), "{report}");
+    // Run again: every training is reused, and the report says what they took.
+    let mut again = config.validate().unwrap();
+    let reused =
+        pursuit_experiments::train_learned(&mut again, &Count(Default::default())).unwrap();
+    assert!(reused.iter().all(|t| t.trained.reused));
+    let results_again = pursuit_experiments::run(&again, &pursuit_experiments::Silent).unwrap();
+    pursuit_experiments::write_run(&dir, &again, &results_again, 0.0).unwrap();
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(
+        report.contains("summed over trainings: 0 s (the reused trainings took"),
+        "{report}"
+    );
     // Served from the run folder instead of trained: the same cells.
     assert_eq!(
         lengths(&run_with_models_from(config, &dir)),
