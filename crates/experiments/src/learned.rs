@@ -48,7 +48,7 @@ pub enum LearnedModel {
     Mappo(MappoModel),
     /// A set-architecture MAPPO model: one model for any spider and fly
     /// count and any grid of its action set.
-    MappoSet(SetModel),
+    MappoSet(Box<SetModel>),
     /// A DQN model.
     Dqn(DqnModel),
 }
@@ -59,7 +59,7 @@ impl LearnedModel {
         Ok(match learner {
             Learner::Mappo => match mappo::architecture_of(dir)? {
                 Architecture::Slots => LearnedModel::Mappo(MappoModel::load(dir)?),
-                Architecture::Set => LearnedModel::MappoSet(SetModel::load(dir)?),
+                Architecture::Set => LearnedModel::MappoSet(Box::new(SetModel::load(dir)?)),
             },
             Learner::Dqn => LearnedModel::Dqn(DqnModel::load(dir)?),
         })

@@ -214,8 +214,8 @@ pub fn train_cell(
             t.best.save(dir.join(MODEL_DIR))?;
             t.last.save(dir.join(LAST_DIR))?;
             let (best, last) = (
-                LearnedModel::MappoSet(t.best),
-                LearnedModel::MappoSet(t.last),
+                LearnedModel::MappoSet(Box::new(t.best)),
+                LearnedModel::MappoSet(Box::new(t.last)),
             );
             (best, last, t.best_step, t.steps_per_fly_count, t.curve)
         }

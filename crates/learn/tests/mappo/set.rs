@@ -99,13 +99,13 @@ fn shuffling_spiders_and_flies_leaves_every_spiders_distribution_unchanged() {
         flies.shuffle(&mut rng);
         let mut shuffled = state.clone();
         let mut moved = vec![None; 4];
-        for i in 0..4 {
-            shuffled.spiders[spiders[i]] = state.spiders[i];
-            moved[spiders[i]] = allocation[i].map(|j| flies[j]);
+        for (i, &to) in spiders.iter().enumerate() {
+            shuffled.spiders[to] = state.spiders[i];
+            moved[to] = allocation[i].map(|j| flies[j]);
         }
-        for j in 0..10 {
-            shuffled.flies[flies[j]] = state.flies[j];
-            shuffled.active[flies[j]] = state.active[j];
+        for (j, &to) in flies.iter().enumerate() {
+            shuffled.flies[to] = state.flies[j];
+            shuffled.active[to] = state.active[j];
         }
         let after = logits(
             &model,
