@@ -23,6 +23,20 @@ pub enum Sampling {
     Stochastic,
 }
 
+impl Sampling {
+    /// The index of the action chosen from a row of logits (`logp` is
+    /// scratch of the same length).
+    pub(crate) fn choose(self, logits: &[f32], logp: &mut [f32], rng: &mut SimRng) -> usize {
+        match self {
+            Sampling::Greedy => argmax(logits),
+            Sampling::Stochastic => {
+                log_softmax_into(logits, logp);
+                sample(logp, rng)
+            }
+        }
+    }
+}
+
 /// See the module documentation. Built by [`MappoModel::policy`].
 #[derive(Debug, Clone)]
 pub struct MappoPolicy {
@@ -107,14 +121,7 @@ impl Policy for MappoPolicy {
         let a = self.shape.actions();
         for (i, action) in actions.iter_mut().enumerate() {
             let row = &logits[i * a..(i + 1) * a];
-            let index = match self.sampling {
-                Sampling::Greedy => argmax(row),
-                Sampling::Stochastic => {
-                    log_softmax_into(row, &mut self.logp);
-                    sample(&self.logp, rng)
-                }
-            };
-            *action = Action::ALL[index];
+            *action = Action::ALL[self.sampling.choose(row, &mut self.logp, rng)];
         }
     }
 }

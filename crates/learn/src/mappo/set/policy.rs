@@ -8,9 +8,7 @@ use super::SetModel;
 use super::net::SetEncoder;
 use super::tokens::TokenLayout;
 use crate::common::folder::OtherRules;
-use crate::common::network::argmax;
 use crate::error::LearnError;
-use crate::mappo::algorithm::{log_softmax_into, sample};
 use crate::mappo::policy::Sampling;
 
 /// See the module documentation. Built by [`SetModel::policy`].
@@ -112,14 +110,7 @@ impl Policy for SetPolicy {
         let a = self.actions;
         for (i, action) in actions.iter_mut().enumerate() {
             let row = &logits[i * a..(i + 1) * a];
-            let index = match self.sampling {
-                Sampling::Greedy => argmax(row),
-                Sampling::Stochastic => {
-                    log_softmax_into(row, &mut self.logp);
-                    sample(&self.logp, rng)
-                }
-            };
-            *action = Action::ALL[index];
+            *action = Action::ALL[self.sampling.choose(row, &mut self.logp, rng)];
         }
     }
 }
