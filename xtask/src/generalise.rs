@@ -336,3 +336,57 @@ fn figure(
         ..Figure::default()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_configuration_parses_and_missing_models_are_named() {
+        let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
+        let path = root.join("configs/generalise.toml");
+        let config: GeneraliseConfig =
+            toml::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        assert_eq!(config.scenarios.len(), 4);
+        for s in &config.scenarios {
+            // Rules files are relative to the repository root, where commands run.
+            let spec = match s.rules.ends_with(".toml") {
+                true => root.join(&s.rules).display().to_string(),
+                false => s.rules.clone(),
+            };
+            Scenario::new(Rules::from_spec(&spec).unwrap(), s.spiders, s.flies).unwrap();
+        }
+        // Prepared from a folder without the models: refused, naming the seed.
+        let dir = std::env::temp_dir().join(format!("pursuit-generalise-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let text = std::fs::read_to_string(&path)
+            .unwrap()
+            .replace(
+                "models = \"runs/one-model\"",
+                &format!("models = {:?}", dir.join("none")),
+            )
+            .replace(
+                "configs/generalise/",
+                concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/generalise/"),
+            );
+        let file = dir.join("generalise.toml");
+        std::fs::write(&file, text).unwrap();
+        let err = prepare(&GeneraliseArgs {
+            config: file.clone(),
+            out: None,
+        })
+        .err()
+        .expect("no models there");
+        assert!(format!("{err:#}").contains("seed 1"), "{err:#}");
+        // An unknown key is refused by name.
+        std::fs::write(&file, "nmae = \"x\"\n").unwrap();
+        let err = prepare(&GeneraliseArgs {
+            config: file,
+            out: None,
+        })
+        .err()
+        .unwrap();
+        assert!(format!("{err:#}").contains("nmae"), "{err:#}");
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+}

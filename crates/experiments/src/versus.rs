@@ -255,3 +255,102 @@ pub fn markdown(cells: &[CellVersus], names: [&str; 3]) -> String {
     }
     md
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEADER: &str = "method,rules,spiders,flies,episodes,seed,training_seed,mean_length,\
+                          ci95_length,capture_rate,flies_captured,mean_reward,ci95_reward,\
+                          planning_ms\n";
+
+    /// A run folder whose `results.csv` holds `rows` of
+    /// `(method, spiders, flies, seed, mean_length)`, evaluated with `episodes`.
+    fn run(name: &str, episodes: u64, rows: &[(&str, usize, usize, Option<u64>, f64)]) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("pursuit-versus-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut text = HEADER.to_owned();
+        for (method, n, m, seed, length) in rows {
+            let seed = seed.map_or(String::new(), |s| s.to_string());
+            text += &format!(
+                "{method},paper,{n},{m},{episodes},2024,{seed},{length},0.1,1,1,0,0,0.1\n"
+            );
+        }
+        std::fs::write(dir.join("results.csv"), text).unwrap();
+        dir
+    }
+
+    #[test]
+    fn cells_compare_over_seeds_and_are_corrected_for_their_number() {
+        let a = run(
+            "a",
+            100,
+            &[
+                ("mappo", 1, 1, Some(1), 5.0),
+                ("mappo", 1, 1, Some(2), 5.1),
+                ("mappo", 1, 1, Some(3), 4.9),
+                ("mappo", 2, 1, Some(1), 8.0),
+                ("mappo", 2, 1, Some(2), 9.0),
+                ("mappo", 2, 1, Some(3), 10.0),
+                ("rollout", 1, 1, None, 6.0),
+                ("rollout", 2, 1, None, 7.0),
+            ],
+        );
+        let b = run(
+            "b",
+            100,
+            &[
+                ("mappo", 1, 1, Some(1), 10.0),
+                ("mappo", 1, 1, Some(2), 10.1),
+                ("mappo", 1, 1, Some(3), 9.9),
+                ("mappo", 2, 1, Some(1), 9.0),
+                ("mappo", 2, 1, Some(2), 8.0),
+                ("mappo", 2, 1, Some(3), 10.0),
+            ],
+        );
+        let cells = compare_runs(
+            (&a, "mappo"),
+            (&b, "mappo"),
+            Some("rollout"),
+            &Bootstrap::default(),
+        )
+        .unwrap();
+        assert_eq!(cells.len(), 2);
+        let (clear, even) = (&cells[0], &cells[1]);
+        assert!((clear.difference.estimate + 5.0).abs() < 1e-9);
+        assert!((clear.ratio - 0.5).abs() < 1e-9);
+        assert!(clear.significant && clear.difference.high < 0.0);
+        assert!((even.difference.estimate).abs() < 1e-9);
+        assert!(!even.significant && !even.difference.excludes(0.0));
+        assert_eq!(clear.planner, Some(6.0));
+        let md = markdown(&cells, ["one", "two", "rollout"]);
+        assert!(md.contains("| 1×1 | 5.00 ["), "{md}");
+        assert!(
+            md.contains("shorter than two on 1 of 2 cells and longer on 0"),
+            "{md}"
+        );
+        assert!(md.contains("below rollout's mean on 1 of 2 cells"), "{md}");
+        // Other episodes, or a method with no rows, are refused with a reason.
+        let other = run("other", 200, &[("mappo", 1, 1, Some(1), 5.0)]);
+        let err = compare_runs(
+            (&a, "mappo"),
+            (&other, "mappo"),
+            None,
+            &Bootstrap::default(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.contains("episodes") && err.contains("100") && err.contains("200"),
+            "{err}"
+        );
+        let err = compare_runs((&a, "dqn"), (&b, "mappo"), None, &Bootstrap::default())
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("`dqn`"), "{err}");
+        for dir in [a, b, other] {
+            std::fs::remove_dir_all(dir).unwrap();
+        }
+    }
+}
