@@ -134,6 +134,8 @@ struct Run<'a> {
     config: &'a ValidMappoConfig,
     device: Device,
     layout: TokenLayout,
+    /// Actions of the rules, the actor's outputs per row.
+    action_count: usize,
     groups: Vec<Group>,
     /// Rows per step `R`: every spider of every world.
     rows: usize,
@@ -210,6 +212,7 @@ impl<'a> Run<'a> {
             config,
             device,
             layout,
+            action_count: spec.rules.action_count(),
             groups,
             rows,
             horizon,
@@ -235,7 +238,7 @@ impl<'a> Run<'a> {
     /// advantages.
     fn collect(&mut self, net: &SetNet) -> Result<(), LearnError> {
         let (r, width) = (self.rows, self.layout.len());
-        let a = net.actor.head.layers.last().expect("a layer").weight.dims()[2];
+        let a = self.action_count;
         let mut logp_row = vec![0.0f32; a];
         for t in 0..self.horizon {
             let step_tokens = &mut self.tokens[t * r * width..(t + 1) * r * width];
@@ -382,19 +385,19 @@ impl<'a> Run<'a> {
         let chunk = self.indices.len().div_ceil(per_pass);
         let width = self.layout.len();
         let mut last_epoch = Vec::new();
-        let mut tokens = Vec::new();
         for epoch in 0..c.epochs {
             shuffle(&mut self.indices, &mut self.shuffle_rng);
             for batch in self.indices.chunks(chunk) {
                 let b = batch.len();
-                tokens.clear();
-                for &i in batch {
-                    tokens.extend_from_slice(&self.tokens[i * width..(i + 1) * width]);
-                }
+                // Gathered straight into the tensor's buffer: one copy per row.
+                let tokens: Vec<f32> = batch
+                    .iter()
+                    .flat_map(|&i| &self.tokens[i * width..(i + 1) * width])
+                    .copied()
+                    .collect();
                 let pick =
                     |values: &[f32]| -> Vec<f32> { batch.iter().map(|&i| values[i]).collect() };
-                let input =
-                    Tensor::<2>::from_data(TensorData::new(tokens.clone(), [b, width]), device);
+                let input = Tensor::<2>::from_data(TensorData::new(tokens, [b, width]), device);
                 let actions: Vec<i64> = batch.iter().map(|&i| i64::from(self.actions[i])).collect();
                 let actions = Tensor::<2, Int>::from_data(TensorData::new(actions, [b, 1]), device);
                 let old_logp =
