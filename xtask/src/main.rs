@@ -73,6 +73,14 @@ enum Command {
     Fuzz(fuzz::FuzzArgs),
 }
 
+/// mimalloc instead of the system allocator: Burn allocates a fresh buffer
+/// for nearly every tensor operation, and glibc's malloc and free were a
+/// large share of a training's time (docs/DECISIONS.md, "Training speed").
+/// Allocation does not change any value computed, so results are the same
+/// bits either way.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Eval(args) => eval::run(&args),
