@@ -455,11 +455,18 @@ fn training(md: &mut String, experiment: &Experiment) {
             .filter(|t| t.reused == reused)
             .fold(0.0, |total, t| total + t.wall_seconds)
     };
-    let (total, earlier) = (seconds(false), seconds(true));
+    let total = seconds(false);
+    let reused = if records.iter().any(|t| t.reused) {
+        format!(
+            " (the reused trainings took {:.0} s when they ran)",
+            seconds(true)
+        )
+    } else {
+        String::new()
+    };
     let _ = writeln!(
         md,
-        "\nTraining time of this run, summed over trainings: {total:.0} s (the reused \
-         trainings took {earlier:.0} s when they ran).\n"
+        "\nTraining time of this run, summed over trainings: {total:.0} s{reused}.\n"
     );
 }
 

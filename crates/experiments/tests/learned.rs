@@ -488,6 +488,9 @@ fn one_model_trains_one_set_model_for_the_whole_grid_and_serves_every_cell() {
     assert!(!files.written.is_empty());
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(report.contains("| mappo | 1 | 1–2×1–3 |"), "{report}");
+    // Nothing was reused, so nothing is said of reused trainings.
+    assert!(report.contains("summed over trainings: "), "{report}");
+    assert!(!report.contains("reused trainings"), "{report}");
     // Run again: every training is reused, and the report says what they took.
     let mut again = config.validate().unwrap();
     let reused =
