@@ -91,8 +91,10 @@ pub fn suite() -> Result<()> {
         ],
         &root,
     )?;
+    let models = train_models(&root)?;
     // pytest exits with 5 when it collected no test: that fails here too.
-    run(
+    let xtask = std::env::current_exe().context("locating this xtask binary")?;
+    run_with(
         &python,
         &[
             "-m",
@@ -103,7 +105,45 @@ pub fn suite() -> Result<()> {
             "crates/python/tests",
         ],
         &root,
+        &[("PURSUIT_TEST_MODELS", &models), ("PURSUIT_XTASK", &xtask)],
     )
+}
+
+/// Trains the models that `tests/test_models.py` loads, with this xtask's
+/// own `train` command, into `target/python-models/`: a fixed-slot MAPPO
+/// model of 2 spiders × 2 flies and a set model (`--architecture set`, any
+/// spider and fly count). A few thousand steps each, seconds: enough to load
+/// and act, not to play well. Retrained every run, so they always come from
+/// this build.
+fn train_models(root: &Path) -> Result<PathBuf> {
+    let dir = root.join("target").join("python-models");
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir).context("clearing target/python-models")?;
+    }
+    let xtask = std::env::current_exe().context("locating this xtask binary")?;
+    let jobs: [(&str, &[&str]); 2] = [
+        (
+            "slots",
+            &["--spiders", "2", "--flies", "2", "--steps", "2048"],
+        ),
+        ("set", &["--architecture", "set", "--steps", "4000"]),
+    ];
+    for (name, shape) in jobs {
+        let out = dir.join(name);
+        let mut args = vec![
+            "train",
+            "--method",
+            "mappo",
+            "--patience",
+            "0",
+            "--eval",
+            "0",
+        ];
+        args.extend(shape);
+        args.extend(["--out", path_str(&out)?]);
+        run(&xtask, &args, root)?;
+    }
+    Ok(dir)
 }
 
 /// `python3 -m venv`, installing Debian's venv support first when missing.
@@ -160,8 +200,14 @@ fn path_str(path: &Path) -> Result<&str> {
 }
 
 fn run(program: &Path, args: &[&str], dir: &Path) -> Result<()> {
+    run_with(program, args, dir, &[])
+}
+
+/// [`run`] with environment variables set for the program.
+fn run_with(program: &Path, args: &[&str], dir: &Path, env: &[(&str, &Path)]) -> Result<()> {
     let status = Command::new(program)
         .args(args)
+        .envs(env.iter().copied())
         .current_dir(dir)
         .status()
         .with_context(|| format!("could not start {}", program.display()))?;
