@@ -13,7 +13,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use pursuit_env::{Rules, Scenario};
 use pursuit_experiments::{
     Bootstrap, CellResult, EvalPlan, LearnedMethod, Learner, Method, MethodParams, builtin, csv,
-    evaluate_cells, model_folders,
+    evaluate_cells, model_folders, seed_dir,
 };
 use pursuit_learn::mappo::Sampling;
 use pursuit_plot::{Figure, Panel, Point, Series};
@@ -100,10 +100,7 @@ pub fn prepare(args: &GeneraliseArgs) -> Result<Prepared> {
         .collect::<Result<Vec<_>>>()?;
     let mut learned = Vec::new();
     for &seed in &config.seeds {
-        let dir = config
-            .models
-            .join("models/mappo")
-            .join(format!("seed-{seed}"));
+        let dir = seed_dir(&config.models.join("models").join("mappo"), seed);
         let folders =
             model_folders(&dir, Learner::Mappo).with_context(|| format!("models, seed {seed}"))?;
         let method = LearnedMethod::load("mappo", Learner::Mappo, &folders, Sampling::Greedy)?;

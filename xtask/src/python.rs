@@ -91,9 +91,9 @@ pub fn suite() -> Result<()> {
         ],
         &root,
     )?;
-    let models = train_models(&root)?;
-    // pytest exits with 5 when it collected no test: that fails here too.
     let xtask = std::env::current_exe().context("locating this xtask binary")?;
+    let models = train_models(&xtask, &root)?;
+    // pytest exits with 5 when it collected no test: that fails here too.
     run_with(
         &python,
         &[
@@ -109,18 +109,17 @@ pub fn suite() -> Result<()> {
     )
 }
 
-/// Trains the models that `tests/test_models.py` loads, with this xtask's
-/// own `train` command, into `target/python-models/`: a fixed-slot MAPPO
+/// Trains the models that `tests/test_models.py` loads, with `xtask` (this
+/// binary) and its `train` command, into `target/python-models/`: a fixed-slot MAPPO
 /// model of 2 spiders × 2 flies and a set model (`--architecture set`, any
 /// spider and fly count). A few thousand steps each, seconds: enough to load
 /// and act, not to play well. Retrained every run, so they always come from
 /// this build.
-fn train_models(root: &Path) -> Result<PathBuf> {
+fn train_models(xtask: &Path, root: &Path) -> Result<PathBuf> {
     let dir = root.join("target").join("python-models");
     if dir.exists() {
         std::fs::remove_dir_all(&dir).context("clearing target/python-models")?;
     }
-    let xtask = std::env::current_exe().context("locating this xtask binary")?;
     let jobs: [(&str, &[&str]); 2] = [
         (
             "slots",
@@ -141,7 +140,7 @@ fn train_models(root: &Path) -> Result<PathBuf> {
         ];
         args.extend(shape);
         args.extend(["--out", path_str(&out)?]);
-        run(&xtask, &args, root)?;
+        run(xtask, &args, root)?;
     }
     Ok(dir)
 }

@@ -214,16 +214,14 @@ impl ExperimentConfig {
         }
         for name in &self.methods {
             if let Some(learner) = crate::Learner::from_name(name) {
-                let mix: Vec<usize> = match self.training.layout {
+                let layout = self.training.layout.for_learner(learner);
+                let mix = match layout {
                     crate::Layout::PerCell => Vec::new(),
                     crate::Layout::PerSpiderCount | crate::Layout::OneModel => self.flies.clone(),
                 };
-                let one_model = self.training.layout == crate::Layout::OneModel
-                    && learner == crate::Learner::Mappo;
-                let spider_mix = if one_model {
-                    self.spiders.clone()
-                } else {
-                    Vec::new()
+                let spider_mix = match layout {
+                    crate::Layout::OneModel => self.spiders.clone(),
+                    crate::Layout::PerCell | crate::Layout::PerSpiderCount => Vec::new(),
                 };
                 crate::learners::learner_config(learner, &self.params, &mix, &spider_mix)?;
             }

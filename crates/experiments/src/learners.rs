@@ -45,6 +45,19 @@ pub enum Layout {
     OneModel,
 }
 
+impl Layout {
+    /// The layout `learner` trains under when the grid asks for `self`:
+    /// `OneModel` is MAPPO's (its set architecture), and every other learner
+    /// trains per spider count under it.
+    pub fn for_learner(self, learner: Learner) -> Layout {
+        match (self, learner) {
+            (Layout::OneModel, Learner::Mappo) => Layout::OneModel,
+            (Layout::OneModel, _) => Layout::PerSpiderCount,
+            (layout, _) => layout,
+        }
+    }
+}
+
 /// How learned methods get their models (`[training]`).
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -473,54 +486,47 @@ fn seed_folders(
 /// cell's or a spider count's, in configuration order.
 pub fn training_jobs(experiment: &Experiment) -> Result<Vec<TrainingJob>, ConfigError> {
     let config = &experiment.config;
+    let most = config.flies.iter().copied().max().unwrap_or(1);
+    // A mix's scenario: `n` spiders and the most flies of the grid.
+    let mixed = |n: usize| {
+        Scenario::new(experiment.rules, n, most).map_err(|source| ConfigError::Env {
+            key: "flies",
+            source,
+        })
+    };
     let mut jobs = Vec::new();
-    for method in config
+    for (method, learner) in config
         .methods
         .iter()
-        .filter(|m| LEARNED.contains(&m.as_str()))
+        .filter_map(|m| Some((m, Learner::from_name(m)?)))
     {
         for &seed in &config.training.seeds {
-            let job = |scenario: Scenario, fly_mix: Vec<usize>| TrainingJob {
-                method: method.clone(),
-                seed,
-                scenario,
-                fly_mix,
-                spider_mix: Vec::new(),
-            };
-            let most = config.flies.iter().copied().max().unwrap_or(1);
-            let one_model = config.training.layout == Layout::OneModel && method == "mappo";
-            if one_model {
-                let spiders = config.spiders.iter().copied().max().unwrap_or(1);
-                let scenario =
-                    Scenario::new(experiment.rules, spiders, most).map_err(|source| {
-                        ConfigError::Env {
-                            key: "flies",
-                            source,
-                        }
-                    })?;
-                jobs.push(TrainingJob {
-                    spider_mix: config.spiders.clone(),
-                    ..job(scenario, config.flies.clone())
-                });
-                continue;
-            }
-            match config.training.layout {
+            let job =
+                |scenario: Scenario, fly_mix: Vec<usize>, spider_mix: Vec<usize>| TrainingJob {
+                    method: method.clone(),
+                    seed,
+                    scenario,
+                    fly_mix,
+                    spider_mix,
+                };
+            match config.training.layout.for_learner(learner) {
                 Layout::PerCell => {
                     for &scenario in &experiment.scenarios {
-                        jobs.push(job(scenario, vec![scenario.flies()]));
+                        jobs.push(job(scenario, vec![scenario.flies()], Vec::new()));
                     }
                 }
-                Layout::PerSpiderCount | Layout::OneModel => {
+                Layout::PerSpiderCount => {
                     for &n in &config.spiders {
-                        let scenario =
-                            Scenario::new(experiment.rules, n, most).map_err(|source| {
-                                ConfigError::Env {
-                                    key: "flies",
-                                    source,
-                                }
-                            })?;
-                        jobs.push(job(scenario, config.flies.clone()));
+                        jobs.push(job(mixed(n)?, config.flies.clone(), Vec::new()));
                     }
+                }
+                Layout::OneModel => {
+                    let spiders = config.spiders.iter().copied().max().unwrap_or(1);
+                    jobs.push(job(
+                        mixed(spiders)?,
+                        config.flies.clone(),
+                        config.spiders.clone(),
+                    ));
                 }
             }
         }

@@ -45,6 +45,7 @@ use thiserror::Error;
 
 use crate::config::{ConfigError, Experiment, ExperimentConfig};
 use crate::eval::{CellResult, EpisodeResult};
+use crate::learned::Learner;
 use crate::learners::{
     CellTraining, Layout, LearnersError, TrainingJob, install_trainings, learned_methods,
     longest_first, training_jobs,
@@ -529,13 +530,11 @@ fn job_flies(job: &TrainingJob) -> Vec<usize> {
 
 /// Whether training `job` gives the model that serves `scenario`.
 fn serves(layout: Layout, job: &TrainingJob, scenario: &pursuit_env::Scenario) -> bool {
-    match layout {
+    let learner = Learner::from_name(&job.method).expect("a learned method's name");
+    match layout.for_learner(learner) {
         Layout::PerCell => job.scenario == *scenario,
         Layout::PerSpiderCount => job.scenario.spiders() == scenario.spiders(),
-        Layout::OneModel if !job.spider_mix.is_empty() => {
-            job.spider_mix.contains(&scenario.spiders())
-        }
-        Layout::OneModel => job.scenario.spiders() == scenario.spiders(),
+        Layout::OneModel => job.spider_mix.contains(&scenario.spiders()),
     }
 }
 

@@ -389,12 +389,12 @@ impl<'a> Run<'a> {
             shuffle(&mut self.indices, &mut self.shuffle_rng);
             for batch in self.indices.chunks(chunk) {
                 let b = batch.len();
-                // Gathered straight into the tensor's buffer: one copy per row.
-                let tokens: Vec<f32> = batch
-                    .iter()
-                    .flat_map(|&i| &self.tokens[i * width..(i + 1) * width])
-                    .copied()
-                    .collect();
+                // Gathered straight into the tensor's buffer, sized once: one
+                // copy per row.
+                let mut tokens = Vec::with_capacity(b * width);
+                for &i in batch {
+                    tokens.extend_from_slice(&self.tokens[i * width..(i + 1) * width]);
+                }
                 let pick =
                     |values: &[f32]| -> Vec<f32> { batch.iter().map(|&i| values[i]).collect() };
                 let input = Tensor::<2>::from_data(TensorData::new(tokens, [b, width]), device);
