@@ -242,6 +242,18 @@ impl TrainingJob {
         )
     }
 
+    /// Whether the job's model is the one that serves `scenario` under
+    /// `layout` (the layout the experiment gives all learners; see
+    /// [`Layout::for_learner`]).
+    pub(crate) fn serves(&self, layout: Layout, scenario: &Scenario) -> bool {
+        let learner = Learner::from_name(&self.method).expect("a learned method's name");
+        match layout.for_learner(learner) {
+            Layout::PerCell => self.scenario == *scenario,
+            Layout::PerSpiderCount => self.scenario.spiders() == scenario.spiders(),
+            Layout::OneModel => self.spider_mix.contains(&scenario.spiders()),
+        }
+    }
+
     /// A failure of the job's training, naming the job.
     pub(crate) fn error(&self, source: TrainError) -> LearnersError {
         LearnersError::Train {
@@ -320,7 +332,7 @@ pub fn train_learned(
         }
         return Ok(Vec::new());
     }
-    let trainings = train_models(experiment, progress)?;
+    let trainings = train_models(experiment, progress, &|_, _| {})?;
     install_trainings(experiment, &learned, trainings.clone());
     Ok(trainings)
 }
@@ -348,25 +360,38 @@ pub(crate) fn install_trainings(
             .seeds
             .iter()
             .map(|&seed| {
-                let models = trainings
+                let own = trainings
                     .iter()
-                    .filter(|t| t.method == *name && t.seed == seed)
-                    .map(|t| {
-                        let model = match config.training.checkpoint {
-                            Checkpoint::Best => &t.trained.model,
-                            Checkpoint::Last => &t.trained.last,
-                        };
-                        (t.dir.clone(), model.clone())
-                    })
-                    .collect();
-                let method =
-                    LearnedMethod::from_models(name.as_str(), models, config.training.sampling);
-                MethodRun::learned(Box::new(method), seed)
+                    .filter(|t| t.method == *name && t.seed == seed);
+                learned_run(&config, name, seed, own)
             })
             .collect();
         replace_runs(experiment, name, runs);
     }
     experiment.trainings = trainings;
+}
+
+/// The run of learned method `name` with training seed `seed` that
+/// `trainings` (that method's, with that seed) serve: the model of each
+/// that the configured checkpoint picks.
+pub(crate) fn learned_run<'a>(
+    config: &ExperimentConfig,
+    name: &str,
+    seed: u64,
+    trainings: impl IntoIterator<Item = &'a CellTraining>,
+) -> MethodRun {
+    let models = trainings
+        .into_iter()
+        .map(|t| {
+            let model = match config.training.checkpoint {
+                Checkpoint::Best => &t.trained.model,
+                Checkpoint::Last => &t.trained.last,
+            };
+            (t.dir.clone(), model.clone())
+        })
+        .collect();
+    let method = LearnedMethod::from_models(name, models, config.training.sampling);
+    MethodRun::learned(Box::new(method), seed)
 }
 
 /// Trains every learned method's models of `experiment` (see
@@ -376,9 +401,12 @@ pub(crate) fn install_trainings(
 /// no core idles while long trainings remain (greedy longest-processing-time
 /// scheduling). The order changes no result: a training depends only on its
 /// own configuration and seed. The trainings are returned in job order.
+/// `after` runs on the worker that did a job, as soon as it is done (or
+/// loaded), with the job and its training.
 pub(crate) fn train_models(
     experiment: &Experiment,
     progress: &dyn TrainProgress,
+    after: &(dyn Fn(&TrainingJob, &CellTraining) + Sync),
 ) -> Result<Vec<CellTraining>, LearnersError> {
     let config = &experiment.config;
     let jobs = training_jobs(experiment)?;
@@ -394,7 +422,9 @@ pub(crate) fn train_models(
         let trained = train_cell(&dir, &spec, &mut |p| progress.point(index, p))
             .map_err(|source| job.error(source))?;
         progress.trained(index, &trained);
-        Ok(job.finished(dir, trained))
+        let training = job.finished(dir, trained);
+        after(job, &training);
+        Ok(training)
     };
     pool.broadcast(|_| {
         while let Some(&index) = order.get(next.fetch_add(1, Ordering::Relaxed)) {

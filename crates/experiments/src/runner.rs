@@ -8,8 +8,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{ConfigError, Experiment, MethodRun};
 use crate::eval::{CellResult, EpisodeResult, Summary, evaluate};
+use std::sync::Mutex;
+
 use crate::learners::{
-    LearnersError, install_trainings, learned_methods, train_learned, train_models,
+    CellTraining, LearnersError, TrainingJob, install_trainings, learned_methods, learned_run,
+    train_learned, train_models,
 };
 use crate::method::MethodError;
 use crate::training::TrainProgress;
@@ -148,9 +151,13 @@ pub fn run(experiment: &Experiment, progress: &dyn Progress) -> Result<RunResult
 
 /// Trains the learned methods and evaluates every method: what
 /// [`train_learned`] and then [`run`] do, with the same results, except
-/// that the planners, which need no model, are evaluated while the learners
-/// train, on the cores that the trainings leave idle (each training is one
-/// thread, and the last ones finish one by one).
+/// that no core waits for another's work. The planners, which need no
+/// model, are evaluated while the learners train, on the cores that the
+/// trainings leave idle; and each training's cells are evaluated by the
+/// worker that trained it as soon as it is done, with the model that
+/// [`run`] would give them (the one the layout says serves the cell), so
+/// that evaluation fills the cores that the last trainings, finishing one
+/// by one, leave free.
 pub fn train_and_run(
     experiment: &mut Experiment,
     training: &dyn TrainProgress,
@@ -166,9 +173,24 @@ pub fn train_and_run(
         .filter(|&m| experiment.methods[m].seed.is_none())
         .collect();
     let shared: &Experiment = experiment;
+    let label = rules_label(shared);
+    let early: Mutex<Vec<Result<CellOutcome, MethodError>>> = Mutex::new(Vec::new());
+    let evaluate_training = |job: &TrainingJob, training: &CellTraining| {
+        let config = &shared.config;
+        let run = learned_run(config, &job.method, job.seed, [training]);
+        for scenario in &shared.scenarios {
+            if job.serves(config.training.layout, scenario) {
+                let outcome = evaluate_run(shared, &run, None, *scenario, &label, progress);
+                early
+                    .lock()
+                    .expect("no worker panics holding it")
+                    .push(outcome);
+            }
+        }
+    };
     let (planner_cells, trainings) = std::thread::scope(|scope| {
         let planners = scope.spawn(|| evaluate_runs(shared, &planners, &pool, progress));
-        let trainings = train_models(shared, training);
+        let trainings = train_models(shared, training, &evaluate_training);
         let planner_cells = planners
             .join()
             .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
@@ -176,12 +198,35 @@ pub fn train_and_run(
     });
     let trainings = trainings?;
     let planner_cells = planner_cells?;
+    let early = early
+        .into_inner()
+        .expect("no worker panics holding it")
+        .into_iter()
+        .collect::<Result<Vec<_>, _>>()?;
     let names: Vec<String> = experiment.methods.iter().map(MethodRun::name).collect();
     install_trainings(experiment, &learned, trainings);
-    let trained: Vec<usize> = (0..experiment.methods.len())
-        .filter(|&m| experiment.methods[m].seed.is_some())
+    let run_of = |cell: &CellOutcome| {
+        experiment
+            .methods
+            .iter()
+            .position(|run| run.name() == cell.result.method && run.seed == cell.seed)
+            .expect("a learned cell's method and seed are a run")
+    };
+    let mut cells: Vec<CellOutcome> = early
+        .into_iter()
+        .map(|mut cell| {
+            cell.method = run_of(&cell);
+            cell
+        })
         .collect();
-    let mut cells = evaluate_runs(experiment, &trained, &pool, progress)?;
+    // A cell that no training serves by the layout (none in a valid
+    // configuration) is evaluated as `run` would, with every model of its run.
+    let missing: Vec<(usize, Scenario)> = (0..experiment.methods.len())
+        .filter(|&m| experiment.methods[m].seed.is_some())
+        .flat_map(|m| experiment.scenarios.iter().map(move |&s| (m, s)))
+        .filter(|&(m, s)| !cells.iter().any(|c| c.method == m && c.scenario == s))
+        .collect();
+    cells.extend(evaluate_tasks(experiment, &missing, &pool, progress)?);
     for mut cell in planner_cells {
         let name = &names[cell.method];
         cell.method = experiment
@@ -212,18 +257,27 @@ fn evaluate_runs(
     pool: &rayon::ThreadPool,
     progress: &dyn Progress,
 ) -> Result<Vec<CellOutcome>, ConfigError> {
-    let label = rules_label(experiment);
     let tasks: Vec<(usize, Scenario)> = runs
         .iter()
         .flat_map(|&m| experiment.scenarios.iter().map(move |&s| (m, s)))
         .collect();
-    let cells = pool.install(|| {
+    Ok(evaluate_tasks(experiment, &tasks, pool, progress)?)
+}
+
+/// Evaluates each (method run, cell) of `tasks`, in parallel, in order.
+fn evaluate_tasks(
+    experiment: &Experiment,
+    tasks: &[(usize, Scenario)],
+    pool: &rayon::ThreadPool,
+    progress: &dyn Progress,
+) -> Result<Vec<CellOutcome>, MethodError> {
+    let label = rules_label(experiment);
+    pool.install(|| {
         tasks
             .par_iter()
             .map(|&(m, scenario)| evaluate_cell(experiment, m, scenario, &label, progress))
-            .collect::<Result<Vec<_>, MethodError>>()
-    })?;
-    Ok(cells)
+            .collect()
+    })
 }
 
 /// Evaluates method run `m` on one cell, with the configuration's episodes
@@ -235,8 +289,21 @@ pub(crate) fn evaluate_cell(
     label: &str,
     progress: &dyn Progress,
 ) -> Result<CellOutcome, MethodError> {
-    let config = &experiment.config;
     let run = &experiment.methods[m];
+    evaluate_run(experiment, run, Some(m), scenario, label, progress)
+}
+
+/// [`evaluate_cell`] for a run that may not be one of the experiment's yet
+/// (`m: None`; the outcome's `method` is then 0 until the caller sets it).
+fn evaluate_run(
+    experiment: &Experiment,
+    run: &MethodRun,
+    m: Option<usize>,
+    scenario: Scenario,
+    label: &str,
+    progress: &dyn Progress,
+) -> Result<CellOutcome, MethodError> {
+    let config = &experiment.config;
     let method = &run.method;
     let policy = |scenario: &Scenario| method.policy(scenario);
     // Fail before spawning workers if the method cannot serve the cell.
@@ -254,7 +321,7 @@ pub(crate) fn evaluate_cell(
     result.training_seed = run.seed;
     progress.cell_done(&result);
     Ok(CellOutcome {
-        method: m,
+        method: m.unwrap_or(0),
         seed: run.seed,
         scenario,
         episodes,

@@ -45,10 +45,9 @@ use thiserror::Error;
 
 use crate::config::{ConfigError, Experiment, ExperimentConfig};
 use crate::eval::{CellResult, EpisodeResult};
-use crate::learned::Learner;
 use crate::learners::{
-    CellTraining, Layout, LearnersError, TrainingJob, install_trainings, learned_methods,
-    longest_first, training_jobs,
+    CellTraining, LearnersError, TrainingJob, install_trainings, learned_methods, longest_first,
+    training_jobs,
 };
 use crate::runner::{
     CellOutcome, Optimum, Progress, RunResults, evaluate_cell, method_names, rules_label,
@@ -353,7 +352,7 @@ impl Plan {
                         .filter(|(_, job)| {
                             job.method == name
                                 && job.seed == seed
-                                && serves(config.training.layout, job, scenario)
+                                && job.serves(config.training.layout, scenario)
                         })
                         .map(|(j, _)| units[j].id.clone())
                         .collect(),
@@ -525,16 +524,6 @@ fn job_flies(job: &TrainingJob) -> Vec<usize> {
         vec![job.scenario.flies()]
     } else {
         job.fly_mix.clone()
-    }
-}
-
-/// Whether training `job` gives the model that serves `scenario`.
-fn serves(layout: Layout, job: &TrainingJob, scenario: &pursuit_env::Scenario) -> bool {
-    let learner = Learner::from_name(&job.method).expect("a learned method's name");
-    match layout.for_learner(learner) {
-        Layout::PerCell => job.scenario == *scenario,
-        Layout::PerSpiderCount => job.scenario.spiders() == scenario.spiders(),
-        Layout::OneModel => job.spider_mix.contains(&scenario.spiders()),
     }
 }
 

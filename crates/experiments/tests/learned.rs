@@ -740,3 +740,58 @@ fn a_training_folder_keeps_the_best_and_the_last_model_under_its_versions() {
     assert_eq!(read_curve(&curve).unwrap().len(), repaired.curve.len());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn evaluating_each_training_as_it_ends_gives_what_training_then_running_gives() {
+    use pursuit_experiments::Layout;
+    // Every layout, two seeds, both learners and a planner: `train_and_run`
+    // evaluates each training's cells on the worker that trained it, with
+    // the model its layout says serves them; `train_learned` then `run`
+    // evaluates every cell with all of a seed's models. Same cells, in the
+    // same order, with the same episodes.
+    for layout in [Layout::PerCell, Layout::PerSpiderCount, Layout::OneModel] {
+        let dir = temp(&format!("early-{layout:?}"));
+        let mut config = learned_grid(
+            &dir,
+            vec![1, 2],
+            vec![1, 3],
+            &["closest", "mappo", "dqn"],
+            layout,
+        );
+        config.training.seeds = vec![1, 2];
+        if layout == Layout::OneModel {
+            config.params.mappo.architecture = pursuit_learn::mappo::Architecture::Set;
+        }
+        let mut early = config.validate().unwrap();
+        let early = pursuit_experiments::train_and_run(
+            &mut early,
+            &Count(Default::default()),
+            &pursuit_experiments::Silent,
+        )
+        .unwrap();
+        let mut after = config.validate().unwrap();
+        let trainings =
+            pursuit_experiments::train_learned(&mut after, &Count(Default::default())).unwrap();
+        assert!(trainings.iter().all(|t| t.trained.reused), "{layout:?}");
+        let after = pursuit_experiments::run(&after, &pursuit_experiments::Silent).unwrap();
+        let key = |results: &pursuit_experiments::RunResults| {
+            results
+                .cells
+                .iter()
+                .map(|c| {
+                    let lengths: Vec<u32> = c.episodes.iter().map(|e| e.length).collect();
+                    (
+                        c.method,
+                        c.seed,
+                        c.scenario,
+                        c.result.method.clone(),
+                        lengths,
+                    )
+                })
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(early.cells.len(), 4 * (1 + 2 * 2), "{layout:?}");
+        assert_eq!(key(&early), key(&after), "{layout:?}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
