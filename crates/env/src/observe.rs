@@ -140,9 +140,10 @@ impl Observer {
         }
         let slot = AGENT_FLY + self.parity_len();
         let (flies, blocked) = rest.split_at_mut(self.max_flies * slot);
-        let target = allocation[agent];
+        // No fly has identity `usize::MAX`: no slot is flagged without a target.
+        let target = allocation[agent].unwrap_or(usize::MAX);
         self.write_fly_slots(state, own, flies, slot, |j| {
-            f32::from(u8::from(target == Some(j)))
+            f32::from(u8::from(j == target))
         });
         self.write_blocked(state, agent, blocked);
     }
@@ -161,8 +162,8 @@ impl Observer {
 
     /// The fly slots of a spider at `own`, `slot` entries each: `dx, dy,
     /// active`, then (when `slot` has room for it) `extra(j)`, then the
-    /// optional parity; zeros for missing and captured flies. Written slot by
-    /// slot with fixed-size chunks, so the hot loop has no bounds checks.
+    /// optional parity; zeros for missing and captured flies. Dispatches to
+    /// [`Observer::fly_slots`] with the slot's layout as constants.
     #[inline]
     fn write_fly_slots(
         &self,
@@ -173,29 +174,49 @@ impl Observer {
         extra: impl Fn(usize) -> f32,
     ) {
         let with_extra = slot - self.parity_len() > LOCAL_FLY;
-        let mut slots = out.chunks_exact_mut(slot);
+        match (with_extra, self.config.parity) {
+            (true, false) => self.fly_slots::<{ AGENT_FLY }, true, false>(state, own, out, extra),
+            (true, true) => self.fly_slots::<{ AGENT_FLY + 1 }, true, true>(state, own, out, extra),
+            (false, false) => self.fly_slots::<{ LOCAL_FLY }, false, false>(state, own, out, extra),
+            (false, true) => {
+                self.fly_slots::<{ LOCAL_FLY + 1 }, false, true>(state, own, out, extra)
+            }
+        }
+    }
+
+    /// [`Observer::write_fly_slots`] for a slot of `SLOT` entries, with
+    /// `extra` and the parity when `EXTRA` and `PARITY` say so. A captured
+    /// fly's entries are masked to zero rather than branched over (which
+    /// flies are captured is as good as random to the branch predictor);
+    /// `+0.0` either way, the bits `fill(0.0)` writes.
+    #[inline(always)]
+    fn fly_slots<const SLOT: usize, const EXTRA: bool, const PARITY: bool>(
+        &self,
+        state: &State,
+        own: Cell,
+        out: &mut [f32],
+        extra: impl Fn(usize) -> f32,
+    ) {
+        let (slots, rest) = out.as_chunks_mut::<SLOT>();
+        debug_assert!(rest.is_empty(), "layout length mismatch");
         let flies = state.flies.iter().zip(&state.active).enumerate();
-        for ((j, (&fly, &active)), entries) in flies.zip(&mut slots) {
-            if !active {
-                entries.fill(0.0);
-                continue;
-            }
+        let mut written = 0;
+        for ((j, (&fly, &active)), entries) in flies.zip(slots.iter_mut()) {
+            let mask = 0u32.wrapping_sub(u32::from(active));
+            let keep = |value: f32| f32::from_bits(value.to_bits() & mask);
             let [dx, dy] = self.relative(own, fly);
-            entries[0] = dx;
-            entries[1] = dy;
-            entries[2] = 1.0;
-            let mut at = LOCAL_FLY;
-            if with_extra {
-                entries[at] = extra(j);
-                at += 1;
+            entries[0] = keep(dx);
+            entries[1] = keep(dy);
+            entries[2] = keep(1.0);
+            if EXTRA {
+                entries[LOCAL_FLY] = keep(extra(j));
             }
-            if self.config.parity {
-                entries[at] = parity(own, fly);
+            if PARITY {
+                entries[SLOT - 1] = keep(parity(own, fly));
             }
+            written = j + 1;
         }
-        for entries in slots {
-            entries.fill(0.0);
-        }
+        slots[written..].as_flattened_mut().fill(0.0);
     }
 
     /// The global state: every spider, every fly slot with its active flag,
@@ -237,6 +258,7 @@ impl Observer {
 
     /// The blocked flags of spider `agent`, into `out` (empty when they are
     /// switched off).
+    #[inline]
     fn write_blocked(&self, state: &State, agent: usize, out: &mut [f32]) {
         if !self.config.blocked {
             debug_assert!(out.is_empty(), "layout length mismatch");

@@ -6,9 +6,9 @@ use rand::SeedableRng;
 
 use crate::SimRng;
 use crate::error::EnvError;
-use crate::rules::Scenario;
+use crate::rules::{FlyMoves, Rules, Scenario};
 use crate::state::{Action, Cell, State};
-use crate::transition::{FlyOutcomes, landing_capture, spider_phase};
+use crate::transition::{landing_capture, spider_phase};
 
 /// What happened to one spider's chosen action.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -97,7 +97,7 @@ impl StepReport {
 /// nothing else is random. `report` is overwritten (and resized if needed).
 ///
 /// The step is [`spider_phase`] followed by one draw from each free fly's
-/// [`FlyOutcomes`] and the [`landing_capture`] rule: the same definitions an
+/// [`FlyOutcomes`](crate::FlyOutcomes) and the [`landing_capture`] rule: the same definitions an
 /// exact solver enumerates.
 pub fn step<R: Rng + ?Sized>(
     scenario: &Scenario,
@@ -133,8 +133,7 @@ fn move_flies<R: Rng + ?Sized>(
         if !state.active[j] {
             continue;
         }
-        let outcomes = FlyOutcomes::new(rules, state.flies[j]);
-        let to = outcomes.cells()[bits.below(outcomes.len() as u32) as usize];
+        let to = fly_move(rules, state.flies[j], &mut bits);
         state.flies[j] = to;
         if let Some(i) = landing_capture(rules, &state.spiders, to) {
             state.active[j] = false;
@@ -143,6 +142,55 @@ fn move_flies<R: Rng + ?Sized>(
             report.captures += 1;
         }
     }
+}
+
+/// A free fly's move from `from`: entry `bits.below(len)` of its
+/// [`FlyOutcomes`](crate::FlyOutcomes), found without listing them and without branching on
+/// where the fly stands (its position is random, so such branches are
+/// mispredicted): the moves that stay on the grid are a 4-bit mask, and
+/// tables give the mask's `k`-th move and each action's offset.
+#[inline]
+fn fly_move<R: Rng + ?Sized>(rules: &Rules, from: Cell, bits: &mut BitPool<'_, R>) -> Cell {
+    // Up, Left, Down, Right, Stay (the action order) as offsets.
+    const DX: [u16; 5] = [0, u16::MAX, 0, 1, 0];
+    const DY: [u16; 5] = [1, 0, u16::MAX, 0, 0];
+    // NTH[mask][k]: the `k`-th action (in action order) of the moves in `mask`.
+    const NTH: [[u8; 4]; 16] = {
+        let mut table = [[0u8; 4]; 16];
+        let mut mask = 0;
+        while mask < 16 {
+            let (mut action, mut k) = (0, 0);
+            while action < 4 {
+                if mask & (1 << action) != 0 {
+                    table[mask][k] = action as u8;
+                    k += 1;
+                }
+                action += 1;
+            }
+            mask += 1;
+        }
+        table
+    };
+    let Cell { x, y } = from;
+    let open = u8::from(y + 1 < rules.height)
+        | u8::from(x > 0) << 1
+        | u8::from(y > 0) << 2
+        | u8::from(x + 1 < rules.width) << 3;
+    let action = match rules.fly_moves {
+        // The moves that stay on the grid, equally likely.
+        FlyMoves::Neighbours => {
+            let k = bits.below(open.count_ones());
+            usize::from(NTH[usize::from(open)][k as usize & 3])
+        }
+        // Five equally likely actions; one off the grid leaves the fly
+        // where it is, as `Stay` (action 4) does.
+        FlyMoves::UniformFive => {
+            let k = bits.below(5) as usize;
+            let stays = k == 4 || open & (1 << (k & 3)) == 0;
+            if stays { 4 } else { k }
+        }
+    };
+    Cell::new(x.wrapping_add(DX[action]), y.wrapping_add(DY[action]))
 }
 
 /// Uniform small integers from as few random bits as possible: one 64-bit
@@ -261,6 +309,37 @@ impl Env {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::transition::FlyOutcomes;
+
+    #[test]
+    fn a_fly_moves_to_the_entry_its_outcomes_list() {
+        // The tables draw what listing the outcomes draws and land where it
+        // lands, on every cell (edges and corners included).
+        for preset in crate::Preset::ALL {
+            let rules = Rules {
+                width: 4,
+                height: 3,
+                ..preset.rules()
+            };
+            for x in 0..rules.width {
+                for y in 0..rules.height {
+                    let from = Cell::new(x, y);
+                    let outcomes = FlyOutcomes::new(&rules, from);
+                    for seed in 0..40 {
+                        let (mut a, mut b) =
+                            (SimRng::seed_from_u64(seed), SimRng::seed_from_u64(seed));
+                        let (mut fast, mut listed) = (BitPool::new(&mut a), BitPool::new(&mut b));
+                        for _ in 0..3 {
+                            let expected =
+                                outcomes.cells()[listed.below(outcomes.len() as u32) as usize];
+                            assert_eq!(fly_move(&rules, from, &mut fast), expected);
+                        }
+                        assert_eq!((fast.bits, fast.left), (listed.bits, listed.left));
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn bit_pool_is_uniform() {
