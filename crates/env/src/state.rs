@@ -51,14 +51,31 @@ impl Cell {
     /// The cell one `action` away, or `None` when that leaves the grid.
     #[inline]
     pub fn step(self, action: Action, rules: &Rules) -> Option<Cell> {
-        let Cell { x, y } = self;
-        match action {
-            Action::Up => (y + 1 < rules.height).then(|| Cell::new(x, y + 1)),
-            Action::Left => x.checked_sub(1).map(|x| Cell::new(x, y)),
-            Action::Down => y.checked_sub(1).map(|y| Cell::new(x, y)),
-            Action::Right => (x + 1 < rules.width).then(|| Cell::new(x + 1, y)),
-            Action::Stay => Some(self),
-        }
+        let a = action.index();
+        (self.open_actions(rules) & (1 << a) != 0).then(|| self.offset(a))
+    }
+
+    /// The actions that keep a piece on the grid from here, as a mask with
+    /// bit `a` for the action of index `a` (`Stay`'s bit always set). Computed
+    /// without branches: pieces stand anywhere, so a branch on where would
+    /// be mispredicted.
+    #[inline]
+    pub(crate) fn open_actions(self, rules: &Rules) -> u8 {
+        u8::from(self.y + 1 < rules.height)
+            | u8::from(self.x > 0) << 1
+            | u8::from(self.y > 0) << 2
+            | u8::from(self.x + 1 < rules.width) << 3
+            | 1 << 4
+    }
+
+    /// The cell one action of index `a` away, which must be open (see
+    /// [`Cell::open_actions`]): a table of offsets, not a branch on `a`.
+    #[inline]
+    pub(crate) fn offset(self, a: usize) -> Cell {
+        // Up, Left, Down, Right, Stay.
+        const DX: [u16; 5] = [0, u16::MAX, 0, 1, 0];
+        const DY: [u16; 5] = [1, 0, u16::MAX, 0, 0];
+        Cell::new(self.x.wrapping_add(DX[a]), self.y.wrapping_add(DY[a]))
     }
 
     /// Row-major index `y · width + x`.
@@ -243,5 +260,38 @@ impl State {
     /// Whether the episode is over under `rules` (terminated or truncated).
     pub fn is_over(&self, rules: &Rules) -> bool {
         self.all_captured() || self.t >= rules.max_steps
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Preset;
+
+    #[test]
+    fn a_step_is_the_move_its_action_names_unless_it_leaves_the_grid() {
+        let rules = Rules {
+            width: 4,
+            height: 3,
+            ..Preset::Paper.rules()
+        };
+        for x in 0..rules.width {
+            for y in 0..rules.height {
+                let from = Cell::new(x, y);
+                let (x, y) = (i32::from(x), i32::from(y));
+                for action in Action::ALL {
+                    let (tx, ty) = match action {
+                        Action::Up => (x, y + 1),
+                        Action::Left => (x - 1, y),
+                        Action::Down => (x, y - 1),
+                        Action::Right => (x + 1, y),
+                        Action::Stay => (x, y),
+                    };
+                    let on_grid = (0..4).contains(&tx) && (0..3).contains(&ty);
+                    let expected = on_grid.then(|| Cell::new(tx as u16, ty as u16));
+                    assert_eq!(from.step(action, &rules), expected, "{from:?} {action:?}");
+                }
+            }
+        }
     }
 }

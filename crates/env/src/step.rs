@@ -147,13 +147,11 @@ fn move_flies<R: Rng + ?Sized>(
 /// A free fly's move from `from`: entry `bits.below(len)` of its
 /// [`FlyOutcomes`](crate::FlyOutcomes), found without listing them and without branching on
 /// where the fly stands (its position is random, so such branches are
-/// mispredicted): the moves that stay on the grid are a 4-bit mask, and
-/// tables give the mask's `k`-th move and each action's offset.
+/// mispredicted): the moves that stay on the grid are a 4-bit mask
+/// ([`Cell::open_actions`]), and tables give the mask's `k`-th move and each
+/// action's offset.
 #[inline]
 fn fly_move<R: Rng + ?Sized>(rules: &Rules, from: Cell, bits: &mut BitPool<'_, R>) -> Cell {
-    // Up, Left, Down, Right, Stay (the action order) as offsets.
-    const DX: [u16; 5] = [0, u16::MAX, 0, 1, 0];
-    const DY: [u16; 5] = [1, 0, u16::MAX, 0, 0];
     // NTH[mask][k]: the `k`-th action (in action order) of the moves in `mask`.
     const NTH: [[u8; 4]; 16] = {
         let mut table = [[0u8; 4]; 16];
@@ -171,11 +169,7 @@ fn fly_move<R: Rng + ?Sized>(rules: &Rules, from: Cell, bits: &mut BitPool<'_, R
         }
         table
     };
-    let Cell { x, y } = from;
-    let open = u8::from(y + 1 < rules.height)
-        | u8::from(x > 0) << 1
-        | u8::from(y > 0) << 2
-        | u8::from(x + 1 < rules.width) << 3;
+    let open = from.open_actions(rules) & 0b1111;
     let action = match rules.fly_moves {
         // The moves that stay on the grid, equally likely.
         FlyMoves::Neighbours => {
@@ -190,7 +184,7 @@ fn fly_move<R: Rng + ?Sized>(rules: &Rules, from: Cell, bits: &mut BitPool<'_, R
             if stays { 4 } else { k }
         }
     };
-    Cell::new(x.wrapping_add(DX[action]), y.wrapping_add(DY[action]))
+    from.offset(action)
 }
 
 /// Uniform small integers from as few random bits as possible: one 64-bit

@@ -148,16 +148,20 @@ pub fn spider_phase(
 fn move_spiders(rules: &Rules, state: &mut State, actions: &[Action], report: &mut StepReport) {
     for (i, &action) in actions.iter().enumerate() {
         let from = state.spiders[i];
-        let outcome = match from.step(action, rules) {
-            None => MoveOutcome::BlockedByEdge,
-            Some(_) if action == Action::Stay => MoveOutcome::Stayed,
-            Some(to) if rules.spider_collisions && state.spiders.contains(&to) => {
-                MoveOutcome::BlockedBySpider
-            }
-            Some(to) => {
-                state.spiders[i] = to;
-                MoveOutcome::Moved
-            }
+        // The target and whether it is on the grid without a branch on the
+        // action (see `Cell::open_actions`); the branches below are on
+        // outcomes that are rare (edges, `Stay`, collisions) or steady.
+        let a = action.index();
+        let target = from.offset(a);
+        let outcome = if from.open_actions(rules) & (1 << a) == 0 {
+            MoveOutcome::BlockedByEdge
+        } else if action == Action::Stay {
+            MoveOutcome::Stayed
+        } else if rules.spider_collisions && any_at(&state.spiders, target) {
+            MoveOutcome::BlockedBySpider
+        } else {
+            state.spiders[i] = target;
+            MoveOutcome::Moved
         };
         let to = state.spiders[i];
         let mut captures = 0;
@@ -178,6 +182,12 @@ fn move_spiders(rules: &Rules, state: &mut State, actions: &[Action], report: &m
         };
         report.captures += usize::from(captures);
     }
+}
+
+/// Whether a piece of `cells` is on `cell`: a branch-free scan.
+#[inline]
+fn any_at(cells: &[Cell], cell: Cell) -> bool {
+    cells.iter().fold(false, |hit, &c| hit | (c == cell))
 }
 
 /// Whether a free fly is on `cell`: a branch-free scan, since captures are
