@@ -8,7 +8,7 @@
 use pursuit_assign::{CostMatrix, Solver, closest_into};
 use serde::{Deserialize, Serialize};
 
-use crate::state::State;
+use crate::state::{Cell, State};
 
 /// How spiders are assigned to free flies.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -37,6 +37,8 @@ pub struct Allocator {
     solver: Solver<i32>,
     costs: Vec<i32>,
     free: Vec<usize>,
+    /// The free flies' cells, in the order of `free`.
+    cells: Vec<Cell>,
     columns: Vec<usize>,
 }
 
@@ -57,13 +59,12 @@ impl Allocator {
             out.fill(None);
             return;
         }
+        self.cells.clear();
+        self.cells.extend(self.free.iter().map(|&j| state.flies[j]));
         self.costs.clear();
         for spider in &state.spiders {
-            self.costs.extend(
-                self.free
-                    .iter()
-                    .map(|&j| spider.manhattan(state.flies[j]) as i32),
-            );
+            let row = self.cells.iter().map(|&fly| spider.manhattan(fly) as i32);
+            self.costs.extend(row);
         }
         let matrix = CostMatrix::new(state.spiders.len(), self.free.len(), &self.costs)
             .expect("the matrix is built to its shape");

@@ -252,9 +252,12 @@ impl State {
         self.active.iter().filter(|&&a| a).count()
     }
 
-    /// Whether every fly has been captured.
+    /// Whether every fly has been captured. A scan without an early exit:
+    /// which fly is the first free one is as good as random, so the exit
+    /// branch would be mispredicted, and a handful of flags costs less.
+    #[inline]
     pub fn all_captured(&self) -> bool {
-        !self.active.contains(&true)
+        !self.active.iter().fold(false, |any, &active| any | active)
     }
 
     /// Whether the episode is over under `rules` (terminated or truncated).
