@@ -127,8 +127,11 @@ impl Observer {
         let (own_out, rest) = out.split_at_mut(2);
         own_out.copy_from_slice(&self.cell(own));
         let (identity, rest) = rest.split_at_mut(n);
-        identity.fill(0.0);
-        identity[agent] = 1.0;
+        // A loop, not `fill` and a store: `fill` of a few entries is a call
+        // to `memset`.
+        for (i, flag) in identity.iter_mut().enumerate() {
+            *flag = f32::from(u8::from(i == agent));
+        }
         let (others, rest) = rest.split_at_mut(2 * (n - 1));
         let other_cells = state
             .spiders
@@ -199,24 +202,30 @@ impl Observer {
     ) {
         let (slots, rest) = out.as_chunks_mut::<SLOT>();
         debug_assert!(rest.is_empty(), "layout length mismatch");
+        // The first four entries as lanes of one vector: `(fly − own) ·
+        // scale` is `relative`'s arithmetic on `dx, dy`, and leaves the
+        // active flag and `extra` as they are (`(1 − 0) · 1`, `(e − 0) · 1`).
+        let own_lanes = [f32::from(own.x), f32::from(own.y), 0.0, 0.0];
+        let scale = [self.inv_w, self.inv_h, 1.0, 1.0];
+        let head = SLOT.min(4);
         let flies = state.flies.iter().zip(&state.active).enumerate();
         let mut written = 0;
         for ((j, (&fly, &active)), entries) in flies.zip(slots.iter_mut()) {
             let mask = 0u32.wrapping_sub(u32::from(active));
             let keep = |value: f32| f32::from_bits(value.to_bits() & mask);
-            let [dx, dy] = self.relative(own, fly);
-            entries[0] = keep(dx);
-            entries[1] = keep(dy);
-            entries[2] = keep(1.0);
-            if EXTRA {
-                entries[LOCAL_FLY] = keep(extra(j));
-            }
+            let extra = if EXTRA { extra(j) } else { 0.0 };
+            let lanes = [f32::from(fly.x), f32::from(fly.y), 1.0, extra];
+            let lanes: [f32; 4] =
+                std::array::from_fn(|k| keep((lanes[k] - own_lanes[k]) * scale[k]));
+            entries[..head].copy_from_slice(&lanes[..head]);
             if PARITY {
                 entries[SLOT - 1] = keep(parity(own, fly));
             }
             written = j + 1;
         }
-        slots[written..].as_flattened_mut().fill(0.0);
+        for entries in &mut slots[written..] {
+            *entries = [0.0; SLOT];
+        }
     }
 
     /// The global state: every spider, every fly slot with its active flag,
