@@ -145,9 +145,7 @@ impl Observer {
         let (flies, blocked) = rest.split_at_mut(self.max_flies * slot);
         // No fly has identity `usize::MAX`: no slot is flagged without a target.
         let target = allocation[agent].unwrap_or(usize::MAX);
-        self.write_fly_slots(state, own, flies, slot, |j| {
-            f32::from(u8::from(j == target))
-        });
+        self.write_fly_slots::<true>(state, own, flies, |j| f32::from(u8::from(j == target)));
         self.write_blocked(state, agent, blocked);
     }
 
@@ -159,25 +157,23 @@ impl Observer {
         own_out.copy_from_slice(&self.cell(own));
         let slot = LOCAL_FLY + self.parity_len();
         let (flies, blocked) = rest.split_at_mut(self.max_flies * slot);
-        self.write_fly_slots(state, own, flies, slot, |_| 0.0);
+        self.write_fly_slots::<false>(state, own, flies, |_| 0.0);
         self.write_blocked(state, agent, blocked);
     }
 
-    /// The fly slots of a spider at `own`, `slot` entries each: `dx, dy,
-    /// active`, then (when `slot` has room for it) `extra(j)`, then the
-    /// optional parity; zeros for missing and captured flies. Dispatches to
-    /// [`Observer::fly_slots`] with the slot's layout as constants.
+    /// The fly slots of a spider at `own`: `dx, dy, active`, then `extra(j)`
+    /// when `EXTRA`, then the optional parity; zeros for missing and captured
+    /// flies. Dispatches to [`Observer::fly_slots`] with the slot's layout as
+    /// constants.
     #[inline]
-    fn write_fly_slots(
+    fn write_fly_slots<const EXTRA: bool>(
         &self,
         state: &State,
         own: Cell,
         out: &mut [f32],
-        slot: usize,
         extra: impl Fn(usize) -> f32,
     ) {
-        let with_extra = slot - self.parity_len() > LOCAL_FLY;
-        match (with_extra, self.config.parity) {
+        match (EXTRA, self.config.parity) {
             (true, false) => self.fly_slots::<{ AGENT_FLY }, true, false>(state, own, out, extra),
             (true, true) => self.fly_slots::<{ AGENT_FLY + 1 }, true, true>(state, own, out, extra),
             (false, false) => self.fly_slots::<{ LOCAL_FLY }, false, false>(state, own, out, extra),

@@ -347,7 +347,9 @@ pub(crate) fn learned_methods(config: &ExperimentConfig) -> Vec<String> {
         .collect()
 }
 
-/// Puts the learned methods' trained models in place of their runs.
+/// Puts the learned methods' trained models in place of their runs: one
+/// run per configured seed, each where `validate` put that seed's untrained
+/// run, so every run keeps its index in `experiment.methods`.
 pub(crate) fn install_trainings(
     experiment: &mut Experiment,
     learned: &[String],

@@ -1,6 +1,9 @@
 //! Runs a checked [`Experiment`]: every method on every cell, in parallel
 //! over cells and episodes, on a thread pool of the configured size; and
-//! [`train_and_run`], which evaluates the planners while the learners train.
+//! [`train_and_run`], which evaluates the planners while the learners train
+//! and each training's cells as soon as it is done.
+
+use std::sync::Mutex;
 
 use pursuit_env::Scenario;
 use rayon::prelude::*;
@@ -8,8 +11,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{ConfigError, Experiment, MethodRun};
 use crate::eval::{CellResult, EpisodeResult, Summary, evaluate};
-use std::sync::Mutex;
-
 use crate::learners::{
     CellTraining, LearnersError, TrainingJob, install_trainings, learned_methods, learned_run,
     train_learned, train_models,
@@ -177,10 +178,17 @@ pub fn train_and_run(
     let early: Mutex<Vec<Result<CellOutcome, MethodError>>> = Mutex::new(Vec::new());
     let evaluate_training = |job: &TrainingJob, training: &CellTraining| {
         let config = &shared.config;
+        // Runs keep the index `validate` gave them: `install_trainings`
+        // replaces each untrained seed's run where it stands.
+        let m = shared
+            .methods
+            .iter()
+            .position(|run| run.seed == Some(job.seed) && run.name() == job.method)
+            .expect("every training's method and seed are a run");
         let run = learned_run(config, &job.method, job.seed, [training]);
         for scenario in &shared.scenarios {
             if job.serves(config.training.layout, scenario) {
-                let outcome = evaluate_run(shared, &run, None, *scenario, &label, progress);
+                let outcome = evaluate_run(shared, &run, m, *scenario, &label, progress);
                 early
                     .lock()
                     .expect("no worker panics holding it")
@@ -197,45 +205,22 @@ pub fn train_and_run(
         (planner_cells, trainings)
     });
     let trainings = trainings?;
-    let planner_cells = planner_cells?;
-    let early = early
-        .into_inner()
-        .expect("no worker panics holding it")
-        .into_iter()
-        .collect::<Result<Vec<_>, _>>()?;
-    let names: Vec<String> = experiment.methods.iter().map(MethodRun::name).collect();
-    install_trainings(experiment, &learned, trainings);
-    let run_of = |cell: &CellOutcome| {
-        experiment
-            .methods
-            .iter()
-            .position(|run| run.name() == cell.result.method && run.seed == cell.seed)
-            .expect("a learned cell's method and seed are a run")
-    };
-    let mut cells: Vec<CellOutcome> = early
-        .into_iter()
-        .map(|mut cell| {
-            cell.method = run_of(&cell);
-            cell
-        })
-        .collect();
-    // A cell that no training serves by the layout (none in a valid
-    // configuration) is evaluated as `run` would, with every model of its run.
-    let missing: Vec<(usize, Scenario)> = (0..experiment.methods.len())
-        .filter(|&m| experiment.methods[m].seed.is_some())
-        .flat_map(|m| experiment.scenarios.iter().map(move |&s| (m, s)))
-        .filter(|&(m, s)| !cells.iter().any(|c| c.method == m && c.scenario == s))
-        .collect();
-    cells.extend(evaluate_tasks(experiment, &missing, &pool, progress)?);
-    for mut cell in planner_cells {
-        let name = &names[cell.method];
-        cell.method = experiment
-            .methods
-            .iter()
-            .position(|run| run.name() == *name)
-            .expect("a planner keeps its run");
-        cells.push(cell);
+    let mut cells = planner_cells?;
+    for outcome in early.into_inner().expect("no worker panics holding it") {
+        cells.push(outcome?);
     }
+    // The layouts' trainings serve every cell (`training_jobs` makes them so).
+    let learned_runs = experiment
+        .methods
+        .iter()
+        .filter(|r| r.seed.is_some())
+        .count();
+    assert_eq!(
+        cells.len(),
+        (planners.len() + learned_runs) * experiment.scenarios.len(),
+        "a cell no training serves"
+    );
+    install_trainings(experiment, &learned, trainings);
     let scenarios = &experiment.scenarios;
     cells.sort_by_key(|cell| {
         let at = scenarios.iter().position(|s| *s == cell.scenario);
@@ -257,27 +242,18 @@ fn evaluate_runs(
     pool: &rayon::ThreadPool,
     progress: &dyn Progress,
 ) -> Result<Vec<CellOutcome>, ConfigError> {
+    let label = rules_label(experiment);
     let tasks: Vec<(usize, Scenario)> = runs
         .iter()
         .flat_map(|&m| experiment.scenarios.iter().map(move |&s| (m, s)))
         .collect();
-    Ok(evaluate_tasks(experiment, &tasks, pool, progress)?)
-}
-
-/// Evaluates each (method run, cell) of `tasks`, in parallel, in order.
-fn evaluate_tasks(
-    experiment: &Experiment,
-    tasks: &[(usize, Scenario)],
-    pool: &rayon::ThreadPool,
-    progress: &dyn Progress,
-) -> Result<Vec<CellOutcome>, MethodError> {
-    let label = rules_label(experiment);
-    pool.install(|| {
+    let cells = pool.install(|| {
         tasks
             .par_iter()
             .map(|&(m, scenario)| evaluate_cell(experiment, m, scenario, &label, progress))
-            .collect()
-    })
+            .collect::<Result<Vec<_>, MethodError>>()
+    })?;
+    Ok(cells)
 }
 
 /// Evaluates method run `m` on one cell, with the configuration's episodes
@@ -289,16 +265,22 @@ pub(crate) fn evaluate_cell(
     label: &str,
     progress: &dyn Progress,
 ) -> Result<CellOutcome, MethodError> {
-    let run = &experiment.methods[m];
-    evaluate_run(experiment, run, Some(m), scenario, label, progress)
+    evaluate_run(
+        experiment,
+        &experiment.methods[m],
+        m,
+        scenario,
+        label,
+        progress,
+    )
 }
 
-/// [`evaluate_cell`] for a run that may not be one of the experiment's yet
-/// (`m: None`; the outcome's `method` is then 0 until the caller sets it).
+/// [`evaluate_cell`] with `run` standing for the experiment's run `m` (the
+/// trained run that will replace an untrained one there).
 fn evaluate_run(
     experiment: &Experiment,
     run: &MethodRun,
-    m: Option<usize>,
+    m: usize,
     scenario: Scenario,
     label: &str,
     progress: &dyn Progress,
@@ -321,7 +303,7 @@ fn evaluate_run(
     result.training_seed = run.seed;
     progress.cell_done(&result);
     Ok(CellOutcome {
-        method: m.unwrap_or(0),
+        method: m,
         seed: run.seed,
         scenario,
         episodes,
