@@ -1,5 +1,6 @@
 //! The shortest-augmenting-path algorithm itself, on a problem with no more rows than columns.
 
+use std::hint::select_unpredictable;
 use std::ops::{Add, AddAssign, Sub, SubAssign};
 
 use crate::Cost;
@@ -49,8 +50,15 @@ impl<W> Search<W> {
     }
 
     /// After [`Search::run`], the row holding each column, or [`FREE`].
+    #[cfg(test)]
     pub(crate) fn col_rows(&self) -> impl Iterator<Item = usize> + '_ {
         self.cols.iter().map(|col| col.row)
+    }
+
+    /// After [`Search::run`], the column each row holds: every row holds
+    /// one, since the problem has no more rows than columns.
+    pub(crate) fn row_cols(&self) -> impl Iterator<Item = usize> + '_ {
+        self.rows.iter().map(|row| row.col)
     }
 }
 
@@ -193,19 +201,19 @@ where
         let mut nearest = C::UNREACHED;
         let mut nearest_free = false;
         let mut next = unscanned;
+        // Both comparisons pick values instead of branching: on costs that
+        // are as good as random, their outcomes would be mispredicted.
         for (at, &j) in self.order[..unscanned].iter().enumerate() {
             let col = &mut self.cols[j];
             let dist = base + cost(j).widen() - col.potential;
-            if dist < col.dist {
-                col.dist = dist;
-                col.way = row;
-            }
+            let closer = dist < col.dist;
+            col.dist = select_unpredictable(closer, dist, col.dist);
+            col.way = select_unpredictable(closer, row, col.way);
             let free = col.row == FREE;
-            if col.dist < nearest || (col.dist == nearest && free && !nearest_free) {
-                nearest = col.dist;
-                nearest_free = free;
-                next = at;
-            }
+            let nearer = (col.dist < nearest) | ((col.dist == nearest) & free & !nearest_free);
+            nearest = select_unpredictable(nearer, col.dist, nearest);
+            nearest_free = select_unpredictable(nearer, free, nearest_free);
+            next = select_unpredictable(nearer, at, next);
         }
         debug_assert!(next < unscanned, "a free column is always reachable");
         next

@@ -102,9 +102,11 @@ impl<C: Cost> Solver<C> {
         }
         row_to_col.fill(FREE);
         self.for_each_pair(costs, |row, col| row_to_col[row] = col);
-        for (row, col) in row_to_col.iter_mut().enumerate() {
-            if *col == FREE {
-                *col = rules::cheapest(costs.row(row));
+        if costs.rows() > costs.cols() {
+            for (row, col) in row_to_col.iter_mut().enumerate() {
+                if *col == FREE {
+                    *col = rules::cheapest(costs.row(row));
+                }
             }
         }
         let chosen = row_to_col
@@ -115,6 +117,10 @@ impl<C: Cost> Solver<C> {
     }
 
     /// Solves `costs` with the shorter side as the algorithm's rows and reports each pair.
+    ///
+    /// The pairs are read off the algorithm's rows, which all hold a column, rather than off
+    /// its columns, some of which are free: which ones is as good as random to the branch
+    /// predictor.
     fn for_each_pair(&mut self, costs: &CostMatrix<'_, C>, mut pair: impl FnMut(usize, usize)) {
         let (rows, cols) = (costs.rows(), costs.cols());
         if costs.pairs() == 0 {
@@ -124,19 +130,15 @@ impl<C: Cost> Solver<C> {
         if rows <= cols {
             self.search
                 .run(rows, cols, |row, col| data[row * cols + col]);
-            for (col, row) in self.search.col_rows().enumerate() {
-                if row != FREE {
-                    pair(row, col);
-                }
+            for (row, col) in self.search.row_cols().enumerate() {
+                pair(row, col);
             }
         } else {
             // The algorithm's rows are then the matrix's columns, and the reverse.
             self.search
                 .run(cols, rows, |col, row| data[row * cols + col]);
-            for (row, col) in self.search.col_rows().enumerate() {
-                if col != FREE {
-                    pair(row, col);
-                }
+            for (col, row) in self.search.row_cols().enumerate() {
+                pair(row, col);
             }
         }
     }

@@ -52,15 +52,24 @@ impl Allocator {
     /// every entry is `None` when no fly is free.
     pub fn allocate(&mut self, state: &State, rule: AllocationRule, out: &mut [Option<usize>]) {
         assert_eq!(out.len(), state.spiders.len(), "allocation buffer");
-        self.free.clear();
-        self.free
-            .extend((0..state.flies.len()).filter(|&j| state.active[j]));
-        if self.free.is_empty() {
+        // The free flies and their cells, compacted without a branch on
+        // which flies are free (as good as random to the branch predictor):
+        // every fly is written at the next place, which only a free one keeps.
+        let flies = state.flies.len();
+        self.free.resize(flies, 0);
+        self.cells.resize(flies, Cell::new(0, 0));
+        let mut free = 0;
+        for (j, (&cell, &active)) in state.flies.iter().zip(&state.active).enumerate() {
+            self.free[free] = j;
+            self.cells[free] = cell;
+            free += usize::from(active);
+        }
+        self.free.truncate(free);
+        self.cells.truncate(free);
+        if free == 0 {
             out.fill(None);
             return;
         }
-        self.cells.clear();
-        self.cells.extend(self.free.iter().map(|&j| state.flies[j]));
         self.costs.clear();
         for spider in &state.spiders {
             let row = self.cells.iter().map(|&fly| spider.manhattan(fly) as i32);

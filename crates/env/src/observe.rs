@@ -133,12 +133,11 @@ impl Observer {
             *flag = f32::from(u8::from(i == agent));
         }
         let (others, rest) = rest.split_at_mut(2 * (n - 1));
-        let other_cells = state
-            .spiders
-            .iter()
-            .enumerate()
-            .filter(|&(i, _)| i != agent);
-        for (pair, (_, &other)) in others.chunks_exact_mut(2).zip(other_cells) {
+        // The `k`-th other spider is `k`, or `k + 1` from `agent` on: an
+        // index computed rather than a filter, whose skip would be a
+        // mispredicted branch for every agent but the last.
+        for (k, pair) in others.chunks_exact_mut(2).enumerate() {
+            let other = state.spiders[k + usize::from(k >= agent)];
             pair.copy_from_slice(&self.relative(own, other));
         }
         let slot = AGENT_FLY + self.parity_len();

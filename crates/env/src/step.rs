@@ -129,17 +129,28 @@ fn move_flies<R: Rng + ?Sized>(
 ) {
     let rules = scenario.rules();
     let mut bits = BitPool::new(rng);
-    for j in 0..state.flies.len() {
-        if !state.active[j] {
-            continue;
-        }
-        let to = fly_move(rules, state.flies[j], &mut bits);
-        state.flies[j] = to;
-        if let Some(i) = landing_capture(rules, &state.spiders, to) {
-            state.active[j] = false;
-            report.captured_by[j] = Some(i as u16);
-            report.spiders[i].captures += 1;
-            report.captures += 1;
+    // The free flies of each block of 64 as a bit set, gathered without a
+    // branch (which flies are free is as good as random to the branch
+    // predictor), then visited in identity order, as a loop over every fly
+    // skipping the captured ones would. A fly captured on landing is the
+    // one just moved, so the set taken up front stays exact.
+    for block in (0..state.flies.len()).step_by(64) {
+        let end = state.flies.len().min(block + 64);
+        let mut free = state.active[block..end]
+            .iter()
+            .enumerate()
+            .fold(0u64, |set, (k, &active)| set | (u64::from(active) << k));
+        while free != 0 {
+            let j = block + free.trailing_zeros() as usize;
+            free &= free - 1;
+            let to = fly_move(rules, state.flies[j], &mut bits);
+            state.flies[j] = to;
+            if let Some(i) = landing_capture(rules, &state.spiders, to) {
+                state.active[j] = false;
+                report.captured_by[j] = Some(i as u16);
+                report.spiders[i].captures += 1;
+                report.captures += 1;
+            }
         }
     }
 }
@@ -331,6 +342,56 @@ mod tests {
                         assert_eq!((fast.bits, fast.left), (listed.bits, listed.left));
                     }
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn free_flies_move_in_identity_order_past_one_block_of_64() {
+        // `move_flies` visits the free flies through bit sets of 64: on a
+        // grid of 130 flies with captured ones scattered among them, under
+        // every preset (landing captures included), it moves the flies a
+        // plain loop over every fly that skips the captured ones moves, from
+        // the same bits, and makes the same landing captures.
+        for preset in crate::Preset::ALL {
+            let rules = Rules {
+                width: 16,
+                height: 16,
+                ..preset.rules()
+            };
+            let scenario = Scenario::new(rules, 4, 130).unwrap();
+            for seed in 0..10 {
+                let mut rng = SimRng::seed_from_u64(seed);
+                let mut state = State::random(&scenario, &mut rng);
+                for j in (0..130).filter(|j| (j * 7 + seed as usize).is_multiple_of(5)) {
+                    state.active[j] = false;
+                }
+                let mut expected = state.clone();
+                let mut report = StepReport::new(&scenario);
+                let mut expected_report = report.clone();
+                let (mut a, mut b) = (SimRng::seed_from_u64(seed), SimRng::seed_from_u64(seed));
+                move_flies(&scenario, &mut state, &mut a, &mut report);
+                let mut bits = BitPool::new(&mut b);
+                for j in 0..130 {
+                    if !expected.active[j] {
+                        continue;
+                    }
+                    let to = fly_move(&rules, expected.flies[j], &mut bits);
+                    expected.flies[j] = to;
+                    if let Some(i) = landing_capture(&rules, &expected.spiders, to) {
+                        expected.active[j] = false;
+                        expected_report.captured_by[j] = Some(i as u16);
+                        expected_report.captures += 1;
+                    }
+                }
+                assert_eq!(state, expected, "{preset:?}, seed {seed}");
+                assert_eq!(report.captured_by, expected_report.captured_by);
+                assert_eq!(report.captures, expected_report.captures);
+                assert_eq!(
+                    rand::RngCore::next_u64(&mut a),
+                    rand::RngCore::next_u64(&mut b),
+                    "as many draws"
+                );
             }
         }
     }

@@ -6,6 +6,8 @@
 //! (`pursuit-exact`). Keeping them in one place means there is one definition
 //! of the rules: a change here changes the simulation and the solver together.
 
+use std::hint::select_unpredictable;
+
 use crate::error::EnvError;
 use crate::rules::{FlyMoves, Rules, Scenario};
 use crate::state::{Action, Cell, State};
@@ -148,24 +150,32 @@ pub fn spider_phase(
 fn move_spiders(rules: &Rules, state: &mut State, actions: &[Action], report: &mut StepReport) {
     for (i, &action) in actions.iter().enumerate() {
         let from = state.spiders[i];
-        // The target and whether it is on the grid without a branch on the
-        // action (see `Cell::open_actions`); the branches below are on
-        // outcomes that are rare (edges, `Stay`, collisions) or steady.
+        // The target, whether it is on the grid (see `Cell::open_actions`)
+        // and whether a spider stands there are all computed, and the
+        // outcome picked from them, without a branch: with actions as
+        // varied as a learner's, each would be as good as random to the
+        // branch predictor. (Off the grid the target is a wrapped cell that
+        // no spider stands on; on `Stay` it is the spider's own cell.)
         let a = action.index();
         let target = from.offset(a);
-        let outcome = if from.open_actions(rules) & (1 << a) == 0 {
-            MoveOutcome::BlockedByEdge
-        } else if action == Action::Stay {
-            MoveOutcome::Stayed
-        } else if rules.spider_collisions && any_at(&state.spiders, target) {
-            MoveOutcome::BlockedBySpider
-        } else {
-            state.spiders[i] = target;
-            MoveOutcome::Moved
-        };
-        let to = state.spiders[i];
+        let off_grid = from.open_actions(rules) & (1 << a) == 0;
+        let stays = action == Action::Stay;
+        let occupied = rules.spider_collisions & any_at(&state.spiders, target);
+        let moved = !(off_grid | stays | occupied);
+        let outcome = select_unpredictable(
+            off_grid,
+            MoveOutcome::BlockedByEdge,
+            select_unpredictable(
+                stays,
+                MoveOutcome::Stayed,
+                select_unpredictable(occupied, MoveOutcome::BlockedBySpider, MoveOutcome::Moved),
+            ),
+        );
+        let to = select_unpredictable(moved, target, from);
+        state.spiders[i] = to;
         let mut captures = 0;
-        if outcome == MoveOutcome::Moved && rules.capture_on_spider_move && any_fly_at(state, to) {
+        // Captures are rare: one branch on whether there is any.
+        if moved & rules.capture_on_spider_move & any_fly_at(state, to) {
             for (j, fly) in state.flies.iter().enumerate() {
                 if state.active[j] && *fly == to {
                     state.active[j] = false;

@@ -25,6 +25,8 @@
 //! # Ok::<(), pursuit_env::EnvError>(())
 //! ```
 
+use std::hint::select_unpredictable;
+
 use pursuit_env::{AllocationRule, Cell, MoveOutcome, Scenario, State, StepReport};
 use serde::{Deserialize, Serialize};
 
@@ -260,10 +262,13 @@ impl RewardTracker {
             let after = event.to.manhattan(target) as f32;
             weights.proximity * (before - after)
         });
+        // Each component is picked, not branched to: which happened is as
+        // good as random to the branch predictor. (`event.to` is on the
+        // grid whatever the outcome, so the visited flag can be read first.)
         let moved = event.outcome == MoveOutcome::Moved;
-        let new_cell = moved && !self.visited[self.at(spider, event.to)];
-        let oscillated = moved && self.earlier[spider] == Some(event.to);
-        let when = |happened: bool, weight: f32| if happened { weight } else { 0.0 };
+        let new_cell = moved & !self.visited[self.at(spider, event.to)];
+        let oscillated = moved & (self.earlier[spider] == Some(event.to));
+        let when = |happened: bool, weight: f32| select_unpredictable(happened, weight, 0.0);
         Components {
             capture: weights.capture * caught * remaining * remaining,
             proximity,
