@@ -131,26 +131,33 @@ impl PyVecEnv {
         })?;
         let mut rewards = self.rewards.bind(py).try_readwrite()?;
         let mut last = self.final_obs.bind(py).try_readwrite()?;
+        let mut obs = self.obs.bind(py).try_readwrite()?;
         let last = Final::Spiders {
             view: self.view,
             layout: Layout::EnvMajor,
             out: last.as_slice_mut()?,
         };
-        let rewards = rewards.as_slice_mut()?;
-        let exec = self.exec();
+        let (rewards, obs) = (rewards.as_slice_mut()?, obs.as_slice_mut()?);
+        let (view, exec) = (self.view, self.exec());
         self.finished.clear();
         let (venv, pool) = (&mut self.venv, &self.pool);
         let (actions, status, finished) = (&self.actions, &mut self.status, &mut self.finished);
+        // The step and the observations after it in one release of the
+        // interpreter: each release and reacquisition costs about as much
+        // as stepping a few worlds.
         py.detach(|| {
-            let run = || venv.advance(actions, rewards, status, last, finished, exec);
+            let run = || {
+                venv.advance(actions, rewards, status, last, finished, exec)?;
+                venv.write_spiders(view, Layout::EnvMajor, exec, obs);
+                Ok(())
+            };
             match pool {
                 Some(pool) => pool.install(run),
                 None => run(),
             }
         })
         .map_err(env_err)?;
-        self.write_status(py)?;
-        self.write_obs(py)
+        self.write_status(py)
     }
 
     /// The global states of every copy, `[num_envs, state_len]` (a new array).
