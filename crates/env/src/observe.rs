@@ -197,28 +197,30 @@ impl Observer {
     ) {
         let (slots, rest) = out.as_chunks_mut::<SLOT>();
         debug_assert!(rest.is_empty(), "layout length mismatch");
-        // The first four entries as lanes of one vector: `(fly − own) ·
-        // scale` is `relative`'s arithmetic on `dx, dy`, and leaves the
-        // active flag and `extra` as they are (`(1 − 0) · 1`, `(e − 0) · 1`).
-        let own_lanes = [f32::from(own.x), f32::from(own.y), 0.0, 0.0];
-        let scale = [self.inv_w, self.inv_h, 1.0, 1.0];
-        let head = SLOT.min(4);
-        let flies = state.flies.iter().zip(&state.active).enumerate();
-        let mut written = 0;
-        for ((j, (&fly, &active)), entries) in flies.zip(slots.iter_mut()) {
-            let mask = 0u32.wrapping_sub(u32::from(active));
+        let count = state.flies.len().min(slots.len());
+        let (slots, missing) = slots.split_at_mut(count);
+        let (flies, active) = (&state.flies[..count], &state.active[..count]);
+        // One fly after another, each slot written whole: `(fly − own) ·
+        // scale` is `relative`'s arithmetic on `dx, dy`, and the active flag
+        // and `extra` are `1.0` and the value itself. Slices of one length
+        // leave no bounds to check.
+        for j in 0..count {
+            let fly = flies[j];
+            let mask = 0u32.wrapping_sub(u32::from(active[j]));
             let keep = |value: f32| f32::from_bits(value.to_bits() & mask);
-            let extra = if EXTRA { extra(j) } else { 0.0 };
-            let lanes = [f32::from(fly.x), f32::from(fly.y), 1.0, extra];
-            let lanes: [f32; 4] =
-                std::array::from_fn(|k| keep((lanes[k] - own_lanes[k]) * scale[k]));
-            entries[..head].copy_from_slice(&lanes[..head]);
+            let entries = &mut slots[j];
+            let [dx, dy] = self.relative(own, fly);
+            entries[0] = keep(dx);
+            entries[1] = keep(dy);
+            entries[2] = keep(1.0);
+            if EXTRA {
+                entries[3] = keep(extra(j));
+            }
             if PARITY {
                 entries[SLOT - 1] = keep(parity(own, fly));
             }
-            written = j + 1;
         }
-        for entries in &mut slots[written..] {
+        for entries in missing {
             *entries = [0.0; SLOT];
         }
     }
@@ -289,13 +291,14 @@ impl Observer {
         ]
     }
 
-    /// `to − from`, grid-normalised.
+    /// `to − from`, grid-normalised. The difference is taken in integers
+    /// and converted once: the same value as converting both coordinates
+    /// and subtracting, since every one of them is exact in `f32`.
     #[inline]
     fn relative(&self, from: Cell, to: Cell) -> [f32; 2] {
-        [
-            (f32::from(to.x) - f32::from(from.x)) * self.inv_w,
-            (f32::from(to.y) - f32::from(from.y)) * self.inv_h,
-        ]
+        let dx = i32::from(to.x) - i32::from(from.x);
+        let dy = i32::from(to.y) - i32::from(from.y);
+        [dx as f32 * self.inv_w, dy as f32 * self.inv_h]
     }
 }
 
