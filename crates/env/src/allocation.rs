@@ -36,8 +36,9 @@ impl AllocationRule {
 pub struct Allocator {
     solver: Solver<i32>,
     costs: Vec<i32>,
+    /// One entry per fly: the free flies' identities first.
     free: Vec<usize>,
-    /// The free flies' cells, in the order of `free`.
+    /// One entry per fly: the free flies' cells first, in the order of `free`.
     cells: Vec<Cell>,
     columns: Vec<usize>,
 }
@@ -56,26 +57,28 @@ impl Allocator {
         // which flies are free (as good as random to the branch predictor):
         // every fly is written at the next place, which only a free one keeps.
         let flies = state.flies.len();
-        self.free.resize(flies, 0);
-        self.cells.resize(flies, Cell::new(0, 0));
+        if self.free.len() != flies {
+            self.free.resize(flies, 0);
+            self.cells.resize(flies, Cell::new(0, 0));
+        }
         let mut free = 0;
         for (j, (&cell, &active)) in state.flies.iter().zip(&state.active).enumerate() {
             self.free[free] = j;
             self.cells[free] = cell;
             free += usize::from(active);
         }
-        self.free.truncate(free);
-        self.cells.truncate(free);
         if free == 0 {
             out.fill(None);
             return;
         }
-        self.costs.clear();
-        for spider in &state.spiders {
-            let row = self.cells.iter().map(|&fly| spider.manhattan(fly) as i32);
-            self.costs.extend(row);
+        let cells = &self.cells[..free];
+        self.costs.resize(state.spiders.len() * free, 0);
+        for (row, spider) in self.costs.chunks_exact_mut(free).zip(&state.spiders) {
+            for (cost, &fly) in row.iter_mut().zip(cells) {
+                *cost = spider.manhattan(fly) as i32;
+            }
         }
-        let matrix = CostMatrix::new(state.spiders.len(), self.free.len(), &self.costs)
+        let matrix = CostMatrix::new(state.spiders.len(), free, &self.costs)
             .expect("the matrix is built to its shape");
         self.columns.resize(state.spiders.len(), 0);
         let solved = match rule {
