@@ -61,24 +61,24 @@ impl Allocator {
             self.free.resize(flies, 0);
             self.cells.resize(flies, Cell::new(0, 0));
         }
-        let mut free = 0;
+        let mut count = 0;
         for (j, (&cell, &active)) in state.flies.iter().zip(&state.active).enumerate() {
-            self.free[free] = j;
-            self.cells[free] = cell;
-            free += usize::from(active);
+            self.free[count] = j;
+            self.cells[count] = cell;
+            count += usize::from(active);
         }
-        if free == 0 {
+        if count == 0 {
             out.fill(None);
             return;
         }
-        let cells = &self.cells[..free];
-        self.costs.resize(state.spiders.len() * free, 0);
-        for (row, spider) in self.costs.chunks_exact_mut(free).zip(&state.spiders) {
+        let cells = &self.cells[..count];
+        self.costs.resize(state.spiders.len() * count, 0);
+        for (row, spider) in self.costs.chunks_exact_mut(count).zip(&state.spiders) {
             for (cost, &fly) in row.iter_mut().zip(cells) {
                 *cost = spider.manhattan(fly) as i32;
             }
         }
-        let matrix = CostMatrix::new(state.spiders.len(), free, &self.costs)
+        let matrix = CostMatrix::new(state.spiders.len(), count, &self.costs)
             .expect("the matrix is built to its shape");
         self.columns.resize(state.spiders.len(), 0);
         let solved = match rule {

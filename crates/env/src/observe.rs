@@ -200,10 +200,9 @@ impl Observer {
         let count = state.flies.len().min(slots.len());
         let (slots, missing) = slots.split_at_mut(count);
         let (flies, active) = (&state.flies[..count], &state.active[..count]);
-        // One fly after another, each slot written whole: `(fly − own) ·
-        // scale` is `relative`'s arithmetic on `dx, dy`, and the active flag
-        // and `extra` are `1.0` and the value itself. Slices of one length
-        // leave no bounds to check.
+        // One fly after another, each slot written whole: `dx, dy` from
+        // `relative`, then the active flag `1.0` and `extra`. Slices of one
+        // length leave no bounds to check.
         for j in 0..count {
             let fly = flies[j];
             let mask = 0u32.wrapping_sub(u32::from(active[j]));

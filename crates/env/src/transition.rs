@@ -161,7 +161,6 @@ fn move_spiders(rules: &Rules, state: &mut State, actions: &[Action], report: &m
         let off_grid = from.open_actions(rules) & (1 << a) == 0;
         let stays = action == Action::Stay;
         let occupied = rules.spider_collisions & any_at(&state.spiders, target);
-        let moved = !(off_grid | stays | occupied);
         let outcome = select_unpredictable(
             off_grid,
             MoveOutcome::BlockedByEdge,
@@ -171,6 +170,7 @@ fn move_spiders(rules: &Rules, state: &mut State, actions: &[Action], report: &m
                 select_unpredictable(occupied, MoveOutcome::BlockedBySpider, MoveOutcome::Moved),
             ),
         );
+        let moved = outcome == MoveOutcome::Moved;
         let to = select_unpredictable(moved, target, from);
         state.spiders[i] = to;
         let mut captures = 0;
