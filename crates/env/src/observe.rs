@@ -40,6 +40,17 @@ pub struct Observer {
     max_flies: usize,
     inv_w: f32,
     inv_h: f32,
+    /// The three encodings' lengths, computed once: every write checks its
+    /// buffer against one.
+    lens: Lens,
+}
+
+/// Lengths of the three encodings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Lens {
+    agent: usize,
+    local: usize,
+    global: usize,
 }
 
 /// Entries per fly slot in the actor's view: dx, dy, active, assigned.
@@ -58,12 +69,26 @@ impl Observer {
             )));
         }
         let rules = scenario.rules();
+        let n = scenario.spiders();
+        let parity = usize::from(config.parity);
+        let blocked = if config.blocked {
+            rules.action_count()
+        } else {
+            0
+        };
+        let pairs = n * max_flies;
+        let lens = Lens {
+            agent: 2 + n + 2 * (n - 1) + max_flies * (AGENT_FLY + parity) + blocked,
+            local: 2 + max_flies * (LOCAL_FLY + parity) + blocked,
+            global: 2 * n + 3 * max_flies + pairs + pairs * parity + 1,
+        };
         Ok(Observer {
             scenario,
             config,
             max_flies,
             inv_w: 1.0 / f32::from(rules.width),
             inv_h: 1.0 / f32::from(rules.height),
+            lens,
         })
     }
 
@@ -86,30 +111,19 @@ impl Observer {
         usize::from(self.config.parity)
     }
 
-    fn blocked_len(&self) -> usize {
-        if self.config.blocked {
-            self.scenario.rules().action_count()
-        } else {
-            0
-        }
-    }
-
     /// Length of [`Observer::write_agent`]'s output.
     pub fn agent_len(&self) -> usize {
-        let n = self.scenario.spiders();
-        2 + n + 2 * (n - 1) + self.max_flies * (AGENT_FLY + self.parity_len()) + self.blocked_len()
+        self.lens.agent
     }
 
     /// Length of [`Observer::write_local`]'s output.
     pub fn local_len(&self) -> usize {
-        2 + self.max_flies * (LOCAL_FLY + self.parity_len()) + self.blocked_len()
+        self.lens.local
     }
 
     /// Length of [`Observer::write_global`]'s output.
     pub fn global_len(&self) -> usize {
-        let n = self.scenario.spiders();
-        let pairs = n * self.max_flies;
-        2 * n + 3 * self.max_flies + pairs + pairs * self.parity_len() + 1
+        self.lens.global
     }
 
     /// Spider `agent`'s actor observation. `allocation[i]` is spider `i`'s
@@ -208,7 +222,8 @@ impl Observer {
             let mask = 0u32.wrapping_sub(u32::from(active[j]));
             let keep = |value: f32| f32::from_bits(value.to_bits() & mask);
             let entries = &mut slots[j];
-            let [dx, dy] = self.relative(own, fly);
+            let (dx_i, dy_i) = difference(own, fly);
+            let [dx, dy] = self.scale(dx_i, dy_i);
             entries[0] = keep(dx);
             entries[1] = keep(dy);
             entries[2] = keep(1.0);
@@ -216,7 +231,7 @@ impl Observer {
                 entries[3] = keep(extra(j));
             }
             if PARITY {
-                entries[SLOT - 1] = keep(parity(own, fly));
+                entries[SLOT - 1] = keep(parity_of(dx_i + dy_i));
             }
         }
         for entries in missing {
@@ -271,13 +286,25 @@ impl Observer {
         }
         let rules = self.scenario.rules();
         let own = state.spiders[agent];
-        for (flag, &action) in out.iter_mut().zip(Action::available(rules)) {
-            let blocked = match own.step(action, rules) {
-                None => true,
-                Some(_) if action == Action::Stay => false,
-                Some(to) => rules.spider_collisions && state.spiders.contains(&to),
-            };
-            *flag = f32::from(u8::from(blocked));
+        // Bit `a` set where action `a` keeps the spider on the grid, and
+        // where another spider stands one move `a` away: every spider
+        // against the four neighbours, without a search that stops early
+        // (where the spiders stand is as good as random to the branch
+        // predictor). `Stay` is never blocked: its bit is always open and
+        // never occupied.
+        let open = own.open_actions(rules);
+        let mut occupied = 0u8;
+        if rules.spider_collisions {
+            let neighbours = Action::MOVES.map(|a| own.offset(a.index()));
+            for &spider in &state.spiders {
+                for (a, &cell) in neighbours.iter().enumerate() {
+                    occupied |= u8::from(spider == cell) << a;
+                }
+            }
+        }
+        let blocked = !open | occupied;
+        for (a, flag) in out.iter_mut().enumerate() {
+            *flag = f32::from(blocked >> a & 1);
         }
     }
 
@@ -295,14 +322,35 @@ impl Observer {
     /// and subtracting, since every one of them is exact in `f32`.
     #[inline]
     fn relative(&self, from: Cell, to: Cell) -> [f32; 2] {
-        let dx = i32::from(to.x) - i32::from(from.x);
-        let dy = i32::from(to.y) - i32::from(from.y);
+        let (dx, dy) = difference(from, to);
+        self.scale(dx, dy)
+    }
+
+    /// An integer difference, grid-normalised.
+    #[inline]
+    fn scale(&self, dx: i32, dy: i32) -> [f32; 2] {
         [dx as f32 * self.inv_w, dy as f32 * self.inv_h]
     }
 }
 
+/// `to − from` in integers.
+#[inline]
+fn difference(from: Cell, to: Cell) -> (i32, i32) {
+    (
+        i32::from(to.x) - i32::from(from.x),
+        i32::from(to.y) - i32::from(from.y),
+    )
+}
+
 fn parity(a: Cell, b: Cell) -> f32 {
     (a.manhattan(b) % 2) as f32
+}
+
+/// [`parity`] from the coordinate differences: `|dx| + |dy|` and `dx + dy`
+/// are odd together.
+#[inline]
+fn parity_of(sum: i32) -> f32 {
+    (sum & 1) as f32
 }
 
 /// A cursor over an output buffer that checks, once at the end, that the

@@ -2,7 +2,8 @@
 
 use proptest::prelude::*;
 use pursuit_env::{
-    Action, Env, MoveOutcome, Preset, Rules, Scenario, SimRng, State, StepReport, step,
+    Action, Env, MoveOutcome, ObsConfig, Observer, Preset, Rules, Scenario, SimRng, State,
+    StepReport, step,
 };
 use rand::{Rng, SeedableRng};
 
@@ -119,6 +120,40 @@ proptest! {
                         MoveOutcome::Moved => assert_eq!(before, now),
                         _ => assert_ne!(before, now),
                     }
+                }
+            }
+        });
+    }
+
+    /// The actor view's blocked flags and fly parities, which the observer
+    /// computes without searching or branching, are what SPEC section 5
+    /// defines: a move is blocked when it leaves the grid or, under
+    /// collision rules, lands on a spider (`Stay` never is); a fly's parity
+    /// is that of its Manhattan distance, zero once it is captured.
+    #[test]
+    fn the_actor_view_flags_blocked_moves_and_parities_as_defined((scenario, seed) in scenario()) {
+        let config = ObsConfig { max_flies: None, parity: true, blocked: true };
+        let observer = Observer::new(scenario, config).unwrap();
+        let rules = scenario.rules();
+        let n = scenario.spiders();
+        let allocation = vec![None; n];
+        let mut out = vec![f32::NAN; observer.agent_len()];
+        let (flies_at, slot) = (2 + n + 2 * (n - 1), 5);
+        let blocked_at = flies_at + slot * scenario.flies();
+        episode(&scenario, seed, |_, _, state| {
+            for (agent, &own) in state.spiders.iter().enumerate() {
+                observer.write_agent(state, &allocation, agent, &mut out);
+                for (j, (&fly, &active)) in state.flies.iter().zip(&state.active).enumerate() {
+                    let parity = if active { (own.manhattan(fly) % 2) as f32 } else { 0.0 };
+                    assert_eq!(out[flies_at + j * slot + slot - 1], parity, "fly {j}");
+                }
+                for (a, &action) in Action::available(rules).iter().enumerate() {
+                    let blocked = match own.step(action, rules) {
+                        None => true,
+                        Some(_) if action == Action::Stay => false,
+                        Some(to) => rules.spider_collisions && state.spiders.contains(&to),
+                    };
+                    assert_eq!(out[blocked_at + a], f32::from(u8::from(blocked)), "{action:?}");
                 }
             }
         });
