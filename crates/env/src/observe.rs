@@ -222,8 +222,8 @@ impl Observer {
             let mask = 0u32.wrapping_sub(u32::from(active[j]));
             let keep = |value: f32| f32::from_bits(value.to_bits() & mask);
             let entries = &mut slots[j];
-            let (dx_i, dy_i) = difference(own, fly);
-            let [dx, dy] = self.scale(dx_i, dy_i);
+            let delta = difference(own, fly);
+            let [dx, dy] = self.scale(delta);
             entries[0] = keep(dx);
             entries[1] = keep(dy);
             entries[2] = keep(1.0);
@@ -231,7 +231,7 @@ impl Observer {
                 entries[3] = keep(extra(j));
             }
             if PARITY {
-                entries[SLOT - 1] = keep(parity_of(dx_i + dy_i));
+                entries[SLOT - 1] = keep(parity(delta));
             }
         }
         for entries in missing {
@@ -265,7 +265,7 @@ impl Observer {
                 for j in 0..self.max_flies {
                     let free = j < state.flies.len() && state.active[j];
                     w.push(if free {
-                        parity(spider, state.flies[j])
+                        parity(difference(spider, state.flies[j]))
                     } else {
                         0.0
                     });
@@ -291,7 +291,8 @@ impl Observer {
         // against the four neighbours, without a search that stops early
         // (where the spiders stand is as good as random to the branch
         // predictor). `Stay` is never blocked: its bit is always open and
-        // never occupied.
+        // never occupied. (The step's `any_at` for each neighbour, four
+        // scans of the spiders, measured 1.3% more instructions per step.)
         let open = own.open_actions(rules);
         let mut occupied = 0u8;
         if rules.spider_collisions {
@@ -322,13 +323,12 @@ impl Observer {
     /// and subtracting, since every one of them is exact in `f32`.
     #[inline]
     fn relative(&self, from: Cell, to: Cell) -> [f32; 2] {
-        let (dx, dy) = difference(from, to);
-        self.scale(dx, dy)
+        self.scale(difference(from, to))
     }
 
     /// An integer difference, grid-normalised.
     #[inline]
-    fn scale(&self, dx: i32, dy: i32) -> [f32; 2] {
+    fn scale(&self, (dx, dy): (i32, i32)) -> [f32; 2] {
         [dx as f32 * self.inv_w, dy as f32 * self.inv_h]
     }
 }
@@ -342,15 +342,11 @@ fn difference(from: Cell, to: Cell) -> (i32, i32) {
     )
 }
 
-fn parity(a: Cell, b: Cell) -> f32 {
-    (a.manhattan(b) % 2) as f32
-}
-
-/// [`parity`] from the coordinate differences: `|dx| + |dy|` and `dx + dy`
-/// are odd together.
+/// The parity of the Manhattan distance, from the coordinate differences:
+/// `|dx| + |dy|` and `dx + dy` are odd together.
 #[inline]
-fn parity_of(sum: i32) -> f32 {
-    (sum & 1) as f32
+fn parity((dx, dy): (i32, i32)) -> f32 {
+    ((dx + dy) & 1) as f32
 }
 
 /// A cursor over an output buffer that checks, once at the end, that the
