@@ -320,6 +320,17 @@ pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
             trainings.len(),
             experiment.config.out.join("models").display(),
         );
+        let here = pursuit_learn::kernels();
+        let records = pursuit_experiments::training_records(&experiment);
+        let other = records.iter().filter(|t| t.other_kernels(&here)).count();
+        if other > 0 {
+            eprintln!(
+                "warning: {other} of {} trainings were made where Burn's kernels differ from \
+                 this machine's `{here}` (report.md lists them): training them here would give \
+                 other models",
+                records.len()
+            );
+        }
     }
     let mut files = write_run(&config.out, &experiment, &results, wall)?;
     // A few cells' first episodes as HTML replays, linked from report.md.

@@ -203,6 +203,13 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             "{} already holds this training (delete it to train again); reusing it",
             out.display()
         );
+        let here = pursuit_learn::kernels();
+        if let Some(there) = trained.kernels.as_deref().filter(|k| *k != here) {
+            eprintln!(
+                "warning: it was trained where Burn's kernels are `{there}`; this machine's are \
+                 `{here}`, and training it here would give another model"
+            );
+        }
     }
     let t = last.timing;
     println!(

@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 
 use crate::bootstrap::Interval;
 use crate::config::Experiment;
-use crate::report::{Analysis, training_records};
+use crate::report::{Analysis, TrainingRecord, training_records};
 use crate::runner::RunResults;
 use crate::seeds::{ALPHA, PairedDiff, SeedSummary, Tally, summary_of, tally};
 
@@ -468,6 +468,52 @@ fn training(md: &mut String, experiment: &Experiment) {
         md,
         "\nTraining time of this run, summed over trainings: {total:.0} s{reused}.\n"
     );
+    let _ = writeln!(
+        md,
+        "{}\n",
+        kernels_note(&records, &pursuit_learn::kernels())
+    );
+}
+
+/// Which SIMD level of Burn's kernels the models were trained with, against
+/// `here`'s: a model reproduces bit for bit only under the same level.
+pub(crate) fn kernels_note(records: &[TrainingRecord], here: &str) -> String {
+    let mut other = std::collections::BTreeMap::<&str, usize>::new();
+    for t in records.iter().filter(|t| t.other_kernels(here)) {
+        *other
+            .entry(t.kernels.as_deref().unwrap_or_default())
+            .or_default() += 1;
+    }
+    let unknown = records.iter().filter(|t| t.kernels.is_none()).count();
+    let mut note = format!(
+        "Burn's CPU kernels on this machine: `{here}` (`pursuit_learn::kernels`; the same seed \
+         and configuration train the same model only under the same kernels)."
+    );
+    if !other.is_empty() {
+        let labels: Vec<String> = other
+            .iter()
+            .map(|(label, count)| format!("`{label}` ({count})"))
+            .collect();
+        let _ = write!(
+            note,
+            " **{} of {} trainings were made with other kernels**: {}. Training them again \
+             here would give other models, so their rows reproduce only on a machine with \
+             those kernels.",
+            other.values().sum::<usize>(),
+            records.len(),
+            labels.join(", ")
+        );
+    } else if unknown == 0 {
+        note.push_str(" Every model of this run was trained with them.");
+    }
+    if unknown > 0 {
+        let _ = write!(
+            note,
+            " {unknown} of {} trainings predate the record and do not say.",
+            records.len()
+        );
+    }
+    note
 }
 
 /// The optimality-gap section: the exact optima and each method's ratio to them.
@@ -537,4 +583,58 @@ fn table(md: &mut String, experiment: &Experiment, cell: impl Fn(usize, usize) -
         md.push('\n');
     }
     md.push('\n');
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(kernels: Option<&str>) -> TrainingRecord {
+        TrainingRecord {
+            method: "mappo".into(),
+            seed: 1,
+            spiders: 2,
+            flies: vec![1, 2],
+            spider_mix: Vec::new(),
+            steps: 2048,
+            wall_seconds: 1.0,
+            reused: true,
+            final_mean_length: None,
+            kernels: kernels.map(str::to_owned),
+            folder: "models/mappo/seed-1/2x1-2".into(),
+        }
+    }
+
+    #[test]
+    fn the_kernels_note_counts_trainings_made_under_other_kernels() {
+        let here = "x86_64 V3";
+        let same = kernels_note(&[record(Some(here)), record(Some(here))], here);
+        assert!(same.contains("`x86_64 V3`"), "{same}");
+        assert!(
+            same.contains("Every model of this run was trained with them."),
+            "{same}"
+        );
+        assert!(!same.contains("other kernels**"), "{same}");
+
+        let mixed = [
+            record(Some(here)),
+            record(Some("aarch64 Neon")),
+            record(Some("aarch64 Neon")),
+            record(None),
+        ];
+        let note = kernels_note(&mixed, here);
+        assert!(
+            note.contains("**2 of 4 trainings were made with other kernels**: `aarch64 Neon` (2)."),
+            "{note}"
+        );
+        assert!(
+            note.contains("1 of 4 trainings predate the record"),
+            "{note}"
+        );
+        assert!(!note.contains("Every model"), "{note}");
+        assert!(
+            !record(None).other_kernels(here),
+            "unknown is not different"
+        );
+    }
 }

@@ -115,8 +115,20 @@ pub struct TrainingRecord {
     pub reused: bool,
     /// Mean length of the last training episodes (the curve's last point).
     pub final_mean_length: Option<f32>,
+    /// The SIMD level of Burn's kernels on the machine that trained it
+    /// ([`pursuit_learn::kernels`]); absent where the folder predates the record.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kernels: Option<String>,
     /// The training folder.
     pub folder: std::path::PathBuf,
+}
+
+impl TrainingRecord {
+    /// Whether it was trained with kernels other than `here`'s (never for
+    /// a folder that predates the record: unknown is not different).
+    pub fn other_kernels(&self, here: &str) -> bool {
+        self.kernels.as_deref().is_some_and(|k| k != here)
+    }
 }
 
 /// The records of `experiment`'s trainings.
@@ -140,6 +152,7 @@ pub fn training_records(experiment: &Experiment) -> Vec<TrainingRecord> {
                 wall_seconds: t.trained.wall_seconds,
                 reused: t.trained.reused,
                 final_mean_length: last.and_then(|p| p.mean_length),
+                kernels: t.trained.kernels.clone(),
                 folder: t.dir.clone(),
             }
         })

@@ -16,7 +16,10 @@
 //! - `curve.csv`: one row per update (environment steps, mean episode
 //!   reward and length, capture rate, losses, entropy, timing);
 //! - `timing.json`: the wall time and where it went, the step of the best
-//!   model and the steps of each fly count.
+//!   model, the steps of each fly count, and the SIMD level of Burn's
+//!   kernels on the machine that trained it ([`pursuit_learn::kernels`]:
+//!   not part of the description, so models trained elsewhere are reused,
+//!   but reported, since this machine would train other ones).
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -130,6 +133,10 @@ pub struct Trained {
     /// Whether the folder already held this training, which was loaded
     /// instead of trained again.
     pub reused: bool,
+    /// The SIMD level of Burn's kernels where it was trained
+    /// ([`pursuit_learn::kernels`]); `None` for folders written before
+    /// the level was recorded.
+    pub kernels: Option<String>,
 }
 
 /// Why a training folder could not be written or read back.
@@ -236,11 +243,13 @@ pub fn train_cell(
     };
     let wall_seconds = start.elapsed().as_secs_f64();
     write_curve(&dir.join(CURVE_FILE), &curve)?;
+    let kernels = pursuit_learn::kernels();
     let timing = TimingFile {
         wall_seconds,
         best_step,
         steps_per_fly_count: steps_per_fly_count.clone(),
         timing: curve.last().map(|p| p.timing).unwrap_or_default(),
+        kernels: Some(kernels.clone()),
     };
     let timing_path = dir.join(TIMING_FILE);
     let timing = serde_json::to_string_pretty(&timing).expect("timings serialise");
@@ -256,6 +265,7 @@ pub fn train_cell(
         curve,
         wall_seconds,
         reused: false,
+        kernels: Some(kernels),
     })
 }
 
@@ -267,6 +277,10 @@ struct TimingFile {
     /// `(flies, steps)` for each fly count trained on.
     steps_per_fly_count: Vec<(usize, u64)>,
     timing: Timing,
+    /// [`pursuit_learn::kernels`] of the training machine; absent in
+    /// folders written before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    kernels: Option<String>,
 }
 
 /// The training in `dir`, if it is complete and described exactly as
@@ -312,6 +326,7 @@ fn read_trained(dir: &Path, spec: &TrainSpec) -> Result<Trained, TrainError> {
         curve,
         wall_seconds: timing.wall_seconds,
         reused: true,
+        kernels: timing.kernels,
     })
 }
 

@@ -138,6 +138,29 @@ fn a_training_folder_is_reused_and_serves_only_its_shape() {
     };
     assert_eq!(strip(&again.curve), strip(&first.curve));
     assert_eq!(read_curve(&dir.join("curve.csv")).unwrap(), again.curve);
+    // The folder says which SIMD level Burn's kernels ran at; a folder
+    // trained under another (edited in here) or before the record is
+    // still reused, and says so.
+    let here = pursuit_learn::kernels();
+    assert_eq!(first.kernels.as_deref(), Some(here.as_str()));
+    assert_eq!(again.kernels, first.kernels);
+    let timing_path = dir.join("timing.json");
+    let timing = std::fs::read_to_string(&timing_path).unwrap();
+    let recorded = format!("\"kernels\": \"{here}\"");
+    assert!(timing.contains(&recorded), "{timing}");
+    std::fs::write(
+        &timing_path,
+        timing.replace(&recorded, "\"kernels\": \"elsewhere V9\""),
+    )
+    .unwrap();
+    let elsewhere = train_cell(&dir, &spec, &mut |_| panic!("trained again")).unwrap();
+    assert!(elsewhere.reused);
+    assert_eq!(elsewhere.kernels.as_deref(), Some("elsewhere V9"));
+    let mut older: serde_json::Value = serde_json::from_str(&timing).unwrap();
+    older.as_object_mut().unwrap().remove("kernels");
+    std::fs::write(&timing_path, older.to_string()).unwrap();
+    let older = train_cell(&dir, &spec, &mut |_| panic!("trained again")).unwrap();
+    assert_eq!((older.reused, older.kernels), (true, None));
     // Another seed is another training: the folder is trained over.
     let other = TrainSpec { seed: 4, ..spec };
     assert!(!train_cell(&dir, &other, &mut |_| {}).unwrap().reused);

@@ -48,7 +48,7 @@ pub mod dqn;
 mod error;
 pub mod mappo;
 
-pub use common::backend::Backend;
+pub use common::backend::{Backend, kernels};
 pub use common::curve::{CurvePoint, Timing, Training};
 pub use common::folder::{CHECKSUM_FILE, OtherRules, PARTIAL_SUFFIX, Versions};
 pub use error::LearnError;

@@ -45,6 +45,24 @@ impl Backend {
     }
 }
 
+/// The SIMD level at which Burn's CPU kernels run on this machine: the
+/// processor architecture and the level that `macerator` detects at run
+/// time (`x86_64 V3` where AVX2 and FMA are there, `aarch64 Neon`, …).
+/// burn-flex's and burn-ndarray's element-wise and reduction kernels go
+/// through macerator, and `gemm`'s matrix products pick the same x86-64
+/// level.
+///
+/// Two machines train bit-identical models from the same seed and
+/// configuration only where this label is the same: a reduction over
+/// another number of lanes adds in another order, and a long training
+/// drifts apart from there. The workspace's macerator never picks AVX-512
+/// (`vendor/README.md`), so every x86-64 machine with AVX2 and FMA is
+/// `x86_64 V3`. Training folders record it (`timing.json`), and a run that
+/// reuses models trained under another label says so.
+pub fn kernels() -> String {
+    format!("{} {:?}", std::env::consts::ARCH, macerator::Arch::detect())
+}
+
 /// Asks the system allocator to keep freed memory for reuse.
 ///
 /// An update allocates and frees tensors of a few hundred kilobytes
