@@ -118,3 +118,11 @@ pub fn status_code(status: Status) -> u8 {
 pub fn methods() -> Vec<&'static str> {
     pursuit_experiments::BUILTIN.to_vec()
 }
+
+/// The SIMD level of Burn's CPU kernels on this machine
+/// (`pursuit_learn::kernels`): the same seed trains the same model, and a
+/// model gives the same action values, only under the same level.
+#[pyfunction]
+pub fn kernels() -> String {
+    pursuit_learn::kernels()
+}

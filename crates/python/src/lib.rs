@@ -31,5 +31,6 @@ fn _pursuit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evaluate::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::episode_seed, m)?)?;
     m.add_function(wrap_pyfunction!(config::methods, m)?)?;
+    m.add_function(wrap_pyfunction!(config::kernels, m)?)?;
     Ok(())
 }

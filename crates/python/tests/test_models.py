@@ -122,3 +122,13 @@ def test_a_set_model_as_a_policy_plays_the_evaluations_episodes(models):
     # model trained for seconds; on larger cells every episode hits the limit).
     assert len(set(lengths)) > 1, lengths
     assert np.mean(lengths) == pytest.approx(record["mean_length"], abs=1e-9), lengths
+
+
+def test_kernels_name_the_level_the_test_models_were_trained_at(models):
+    """``pursuit.kernels()`` is the label ``cargo xtask train`` recorded in
+    its training folder on this machine (``timing.json``), so a Python user
+    can record beside their results what a model's numbers depend on."""
+    with open(os.path.join(models, "slots", "timing.json")) as f:
+        recorded = json.load(f)["kernels"]
+    assert pursuit.kernels() == recorded
+    assert recorded.split()[0] in ("x86_64", "aarch64", "x86", "arm", "loongarch64", "wasm32")
