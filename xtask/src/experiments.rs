@@ -321,14 +321,16 @@ pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
             experiment.config.out.join("models").display(),
         );
         let here = pursuit_learn::kernels();
-        let records = pursuit_experiments::training_records(&experiment);
-        let other = records.iter().filter(|t| t.other_kernels(&here)).count();
+        let other = trainings
+            .iter()
+            .filter(|t| t.trained.other_kernels(&here).is_some())
+            .count();
         if other > 0 {
             eprintln!(
                 "warning: {other} of {} trainings were made where Burn's kernels differ from \
                  this machine's `{here}` (report.md lists them): training them here would give \
                  other models",
-                records.len()
+                trainings.len()
             );
         }
     }

@@ -204,7 +204,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             out.display()
         );
         let here = pursuit_learn::kernels();
-        if let Some(there) = trained.kernels.as_deref().filter(|k| *k != here) {
+        if let Some(there) = trained.other_kernels(&here) {
             eprintln!(
                 "warning: it was trained where Burn's kernels are `{there}`; this machine's are \
                  `{here}`, and training it here would give another model"

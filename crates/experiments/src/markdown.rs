@@ -10,6 +10,7 @@ use crate::config::Experiment;
 use crate::report::{Analysis, TrainingRecord, training_records};
 use crate::runner::RunResults;
 use crate::seeds::{ALPHA, PairedDiff, SeedSummary, Tally, summary_of, tally};
+use crate::training::other_level;
 
 /// A metric of the report's tables.
 struct Metric {
@@ -479,10 +480,11 @@ fn training(md: &mut String, experiment: &Experiment) {
 /// `here`'s: a model reproduces bit for bit only under the same level.
 pub(crate) fn kernels_note(records: &[TrainingRecord], here: &str) -> String {
     let mut other = std::collections::BTreeMap::<&str, usize>::new();
-    for t in records.iter().filter(|t| t.other_kernels(here)) {
-        *other
-            .entry(t.kernels.as_deref().unwrap_or_default())
-            .or_default() += 1;
+    for label in records
+        .iter()
+        .filter_map(|t| other_level(t.kernels.as_deref(), here))
+    {
+        *other.entry(label).or_default() += 1;
     }
     let unknown = records.iter().filter(|t| t.kernels.is_none()).count();
     let mut note = format!(

@@ -127,7 +127,7 @@ impl TrainingRecord {
     /// Whether it was trained with kernels other than `here`'s (never for
     /// a folder that predates the record: unknown is not different).
     pub fn other_kernels(&self, here: &str) -> bool {
-        self.kernels.as_deref().is_some_and(|k| k != here)
+        crate::training::other_level(self.kernels.as_deref(), here).is_some()
     }
 }
 

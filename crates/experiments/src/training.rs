@@ -139,6 +139,20 @@ pub struct Trained {
     pub kernels: Option<String>,
 }
 
+impl Trained {
+    /// The kernel level it was trained at, where that is not `here`
+    /// ([`pursuit_learn::kernels`]); `None` when it is, and for a folder
+    /// that predates the record (unknown is not different).
+    pub fn other_kernels(&self, here: &str) -> Option<&str> {
+        other_level(self.kernels.as_deref(), here)
+    }
+}
+
+/// `recorded`, where it is a kernel level other than `here`.
+pub(crate) fn other_level<'a>(recorded: Option<&'a str>, here: &str) -> Option<&'a str> {
+    recorded.filter(|level| *level != here)
+}
+
 /// Why a training folder could not be written or read back.
 #[derive(Debug, Error)]
 pub enum TrainError {
