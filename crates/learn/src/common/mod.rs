@@ -1,8 +1,9 @@
-//! Pieces every learner shares: backends, networks, vectorised
+//! Pieces every learner shares: the optimiser, backends, networks, vectorised
 //! environments, the rollout buffer (MAPPO) and the replay buffer (DQN),
 //! GAE, gradient clipping, seeds, observation switches, configuration
 //! checks, model folders and learning curves.
 
+pub mod adam;
 pub mod backend;
 pub mod buffer;
 pub mod clip;

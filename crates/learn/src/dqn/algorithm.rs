@@ -7,7 +7,7 @@
 use std::time::Instant;
 
 use burn::module::Module;
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::optim::GradientsParams;
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use pursuit_env::{Action, Scenario, SimRng, Status};
 use rand::Rng;
@@ -15,6 +15,7 @@ use rand::Rng;
 use super::hyperparams::ValidDqnConfig;
 use super::loss::{TdInputs, huber, td_targets};
 use super::model::{DqnModel, ModelSpec, QShape, q_values};
+use crate::common::adam::Adam;
 use crate::common::backend::keep_freed_memory;
 use crate::common::clip::clip_global_norm;
 use crate::common::curve::{BestModel, CurvePoint, EarlyStopping, EpisodeWindow, Timing, Training};
@@ -60,7 +61,7 @@ pub fn train(
         &train_device,
     );
     let mut target = online.valid();
-    let mut optim = AdamConfig::new().init();
+    let mut optim = Adam::new(1e-5);
     let mut run = Run::new(config, &spec, &shape, seed, device)?;
     let mut curve = Vec::new();
     let mut best = BestModel::new(EarlyStopping::with_warmup(
@@ -267,7 +268,7 @@ impl<'a> Run<'a> {
         &mut self,
         online: SlotMlp,
         target: &SlotMlp,
-        optim: &mut ModuleOptimizer,
+        optim: &mut Adam,
         device: &Device,
     ) -> SlotMlp {
         let c = self.config;

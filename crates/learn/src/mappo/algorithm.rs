@@ -5,7 +5,7 @@
 use std::time::Instant;
 
 use burn::module::Module;
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::optim::GradientsParams;
 use burn::tensor::{Device, Tensor, TensorData};
 use pursuit_env::{Action, Scenario, SimRng, Status};
 use rand::Rng;
@@ -13,6 +13,7 @@ use rand::Rng;
 use super::hyperparams::{Credit, ValidMappoConfig};
 use super::loss::{LossWeights, losses};
 use super::model::{MappoModel, MappoNet, ModelSpec, NetShape};
+use crate::common::adam::Adam;
 use crate::common::backend::keep_freed_memory;
 use crate::common::buffer::{BufferShape, MinibatchData, RolloutBuffer};
 use crate::common::clip::clip_global_norm;
@@ -48,7 +49,7 @@ pub fn train(
     let device = config.backend.device();
     let train_device = device.clone().autodiff();
     let mut net = MappoNet::init(&shape, &mut rng(seed, Stream::Init, 0), &train_device);
-    let mut optim = AdamConfig::new().with_epsilon(1e-5).init();
+    let mut optim = Adam::new(1e-5);
     let mut run = Run::new(config, &spec, &shape, seed, device.clone())?;
     let mut curve = Vec::new();
     let mut best = BestModel::new(EarlyStopping::new(config.patience));
@@ -229,7 +230,7 @@ impl<'a> Run<'a> {
     fn update(
         &mut self,
         mut net: MappoNet,
-        optim: &mut ModuleOptimizer,
+        optim: &mut Adam,
         device: &Device,
     ) -> (MappoNet, Diagnostics) {
         let c = self.config;

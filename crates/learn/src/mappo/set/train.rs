@@ -8,7 +8,7 @@
 use std::time::Instant;
 
 use burn::module::Module;
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::optim::GradientsParams;
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use pursuit_env::{Action, Scenario, SimRng, Status};
 use pursuit_vecenv::{Exec, Final};
@@ -16,6 +16,7 @@ use pursuit_vecenv::{Exec, Final};
 use super::SetModel;
 use super::net::SetNet;
 use super::tokens::TokenLayout;
+use crate::common::adam::Adam;
 use crate::common::backend::keep_freed_memory;
 use crate::common::clip::clip_global_norm;
 use crate::common::curve::{BestModel, CurvePoint, EarlyStopping, EpisodeWindow, Timing, Training};
@@ -57,7 +58,7 @@ pub fn train(
     let device = config.backend.device();
     let train_device = device.clone().autodiff();
     let mut net = SetNet::init(&shape, &mut rng(seed, Stream::Init, 0), &train_device);
-    let mut optim = AdamConfig::new().with_epsilon(1e-5).init();
+    let mut optim = Adam::new(1e-5);
     let mut run = Run::new(config, &spec, &spiders, seed, device)?;
     let mut curve = Vec::new();
     let mut best = BestModel::new(EarlyStopping::new(config.patience));
@@ -377,7 +378,7 @@ impl<'a> Run<'a> {
     fn update(
         &mut self,
         mut net: SetNet,
-        optim: &mut ModuleOptimizer,
+        optim: &mut Adam,
         device: &Device,
     ) -> (SetNet, Diagnostics) {
         let c = self.config;
