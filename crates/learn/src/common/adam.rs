@@ -142,25 +142,31 @@ struct Constants {
 
 /// The step's arithmetic over every element, compiled for AVX2 as well and
 /// chosen at run time (the same bits either way: no operation here is
-/// contracted or approximated). Three plain loops rather than one with a
-/// branch in it, so that each vectorises.
+/// contracted or approximated). One loop per kind of step, with the branch
+/// outside it so that it vectorises, and one pass over the four vectors,
+/// which together outgrow the L2 cache of a larger network.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn pass(theta: &mut [f32], grad: &[f32], first: &mut [f32], second: &mut [f32], k: Constants) {
     let (take_1, take_2) = (1.0 - BETA_1, 1.0 - BETA_2);
-    let moments = first.iter_mut().zip(second.iter_mut());
+    let elements = theta
+        .iter_mut()
+        .zip(grad)
+        .zip(first.iter_mut().zip(second.iter_mut()));
+    let apply = |theta: &mut f32, m: f32, v: f32| {
+        *theta -= ((m * k.factor) / (v.sqrt() + k.shift)) * k.lr;
+    };
     if k.first_step {
-        for ((m, v), &g) in moments.zip(grad) {
+        for ((theta, &g), (m, v)) in elements {
             *m = g * take_1;
             *v = (g * g) * take_2;
+            apply(theta, *m, *v);
         }
     } else {
-        for ((m, v), &g) in moments.zip(grad) {
+        for ((theta, &g), (m, v)) in elements {
             *m = *m * BETA_1 + g * take_1;
             *v = *v * BETA_2 + (g * g) * take_2;
+            apply(theta, *m, *v);
         }
-    }
-    for ((theta, &m), &v) in theta.iter_mut().zip(&*first).zip(&*second) {
-        *theta -= ((m * k.factor) / (v.sqrt() + k.shift)) * k.lr;
     }
 }
 
