@@ -1,9 +1,10 @@
 //! Adam with its moments on the host and one fused pass per parameter.
 //!
 //! Burn's `Adam` updates a parameter in about a dozen element-wise tensor
-//! operations, each a pass over the parameter that allocates its output. On
-//! the small networks trained here that was a fifth of a MAPPO training and
-//! a tenth of a DQN one (`perf`, `docs/DECISIONS.md`, "Training speed").
+//! operations, each a pass of its own over the parameter (burn-flex runs the
+//! scalar ones as SSE loops). On the small networks trained here that was a
+//! fifth of a MAPPO training and a tenth of a DQN one (`perf`;
+//! `docs/DECISIONS.md`, "The default grid", 2026-12-21).
 //! [`Adam`] does the same arithmetic in one loop over host vectors: the
 //! first and second moments stay on the host between steps, and the
 //! parameter and its gradient are read once and the parameter written once.
