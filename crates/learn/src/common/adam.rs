@@ -32,6 +32,8 @@ use burn::module::{Module, ModuleMapper, Param, ParamId};
 use burn::optim::GradientsParams;
 use burn::tensor::{Tensor, TensorData};
 
+use crate::common::backend::host;
+
 /// Burn's default `β₁`.
 const BETA_1: f32 = 0.9;
 /// Burn's default `β₂`.
@@ -90,8 +92,8 @@ impl ModuleMapper for Update<'_> {
         let require_grad = tensor.is_require_grad();
         let inner = tensor.inner();
         let (shape, device) = (inner.shape(), inner.device());
-        let mut theta = host(inner.into_data());
-        let grad = host(grad.into_data());
+        let mut theta = host(inner);
+        let grad = host(grad);
         let moments = self.adam.moments.entry(id).or_insert_with(|| Moments {
             time: 0,
             first: vec![0.0; theta.len()],
@@ -171,44 +173,38 @@ fn pass(theta: &mut [f32], grad: &[f32], first: &mut [f32], second: &mut [f32], 
     }
 }
 
-/// A float tensor's values, whatever its storage.
-fn host(data: TensorData) -> Vec<f32> {
-    data.try_into_vec::<f32>()
-        .expect("f32 parameters and gradients")
-}
-
 #[cfg(test)]
 mod tests {
-    use burn::module::Module;
+    use burn::module::{Module, Param};
     use burn::optim::{AdamConfig, GradientsParams};
     use burn::tensor::{Device, Distribution, Tensor};
 
     use super::Adam;
-    use crate::common::backend::Backend;
+    use crate::common::backend::{Backend, host};
 
     #[derive(Module, Debug)]
     struct Pair {
-        matrix: burn::module::Param<Tensor<2>>,
-        vector: burn::module::Param<Tensor<1>>,
+        matrix: Param<Tensor<2>>,
+        vector: Param<Tensor<1>>,
         /// Gets no gradient: left alone by both optimisers.
-        frozen: burn::module::Param<Tensor<1>>,
+        frozen: Param<Tensor<1>>,
     }
 
     fn pair(device: &Device) -> Pair {
         let init =
             |shape: [usize; 2]| Tensor::<2>::random(shape, Distribution::Normal(0.0, 1.0), device);
         Pair {
-            matrix: burn::module::Param::from_tensor(init([7, 5]).require_grad()),
-            vector: burn::module::Param::from_tensor(init([1, 9]).reshape([9]).require_grad()),
-            frozen: burn::module::Param::from_tensor(init([1, 3]).reshape([3]).require_grad()),
+            matrix: Param::from_tensor(init([7, 5]).require_grad()),
+            vector: Param::from_tensor(init([1, 9]).reshape([9]).require_grad()),
+            frozen: Param::from_tensor(init([1, 3]).reshape([3]).require_grad()),
         }
     }
 
     fn bits(pair: &Pair) -> Vec<u32> {
         [
-            pair.matrix.val().into_data().try_into_vec::<f32>().unwrap(),
-            pair.vector.val().into_data().try_into_vec::<f32>().unwrap(),
-            pair.frozen.val().into_data().try_into_vec::<f32>().unwrap(),
+            host(pair.matrix.val()),
+            host(pair.vector.val()),
+            host(pair.frozen.val()),
         ]
         .concat()
         .iter()

@@ -1,6 +1,6 @@
-//! Which Burn backend runs the networks.
+//! Which Burn backend runs the networks, and reading their tensors back.
 
-use burn::tensor::Device;
+use burn::tensor::{Device, Tensor};
 use serde::{Deserialize, Serialize};
 
 /// A CPU backend of Burn, chosen in configuration (`backend = "flex"`).
@@ -77,4 +77,13 @@ pub fn kernels() -> String {
 pub(crate) fn keep_freed_memory() {
     let block = vec![0u8; 16 << 20];
     drop(std::hint::black_box(block));
+}
+
+/// A float tensor's values on the host, in row-major order. Every network
+/// and optimiser tensor of this crate is `f32`.
+pub(crate) fn host<const D: usize>(tensor: Tensor<D>) -> Vec<f32> {
+    tensor
+        .into_data()
+        .try_into_vec::<f32>()
+        .expect("f32 tensors")
 }

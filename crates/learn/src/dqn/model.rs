@@ -7,6 +7,7 @@ use std::path::Path;
 use burn::tensor::{Device, Tensor, TensorData};
 
 use super::hyperparams::DqnConfig;
+use crate::common::backend::host;
 use crate::common::folder;
 use crate::common::network::{BankShape, SlotEncoder, SlotLayout, SlotMlp};
 use crate::error::LearnError;
@@ -125,10 +126,7 @@ impl DqnModel {
 /// on the host.
 pub(crate) fn q_values(net: &SlotMlp, obs: &[f32], dims: [usize; 3], device: &Device) -> Vec<f32> {
     let input = Tensor::<3>::from_data(TensorData::new(obs.to_vec(), dims), device);
-    net.forward(input)
-        .into_data()
-        .try_into_vec::<f32>()
-        .expect("f32 network outputs")
+    host(net.forward(input))
 }
 
 fn load_with(dir: &Path, spec: ModelSpec, device: &Device) -> Result<DqnModel, LearnError> {

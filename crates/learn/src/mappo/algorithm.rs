@@ -14,7 +14,7 @@ use super::hyperparams::{Credit, ValidMappoConfig};
 use super::loss::{LossWeights, losses};
 use super::model::{MappoModel, MappoNet, ModelSpec, NetShape};
 use crate::common::adam::Adam;
-use crate::common::backend::keep_freed_memory;
+use crate::common::backend::{host, keep_freed_memory};
 use crate::common::buffer::{BufferShape, MinibatchData, RolloutBuffer};
 use crate::common::clip::clip_global_norm;
 use crate::common::curve::{BestModel, CurvePoint, EarlyStopping, EpisodeWindow, Timing, Training};
@@ -317,13 +317,6 @@ pub(crate) fn forward_values(
 ) -> Vec<f32> {
     let input = Tensor::<2>::from_data(TensorData::new(global.to_vec(), dims), device);
     host(net.values(shape, input))
-}
-
-pub(crate) fn host(tensor: Tensor<2>) -> Vec<f32> {
-    tensor
-        .into_data()
-        .try_into_vec::<f32>()
-        .expect("f32 network outputs")
 }
 
 /// `out = logits − logsumexp(logits)`, computed stably.

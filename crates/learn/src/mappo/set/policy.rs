@@ -7,6 +7,7 @@ use pursuit_env::{Action, AllocationRule, Allocator, Observer, Policy, Scenario,
 use super::SetModel;
 use super::net::SetEncoder;
 use super::tokens::TokenLayout;
+use crate::common::backend::host;
 use crate::common::folder::OtherRules;
 use crate::error::LearnError;
 use crate::mappo::policy::Sampling;
@@ -90,11 +91,7 @@ impl SetPolicy {
             TensorData::new(self.tokens.clone(), [n, width]),
             &self.device,
         );
-        self.actor
-            .forward(input, &self.layout)
-            .into_data()
-            .try_into_vec::<f32>()
-            .expect("f32 logits")
+        host(self.actor.forward(input, &self.layout))
     }
 }
 
