@@ -332,7 +332,7 @@ pub fn train_learned(
         }
         return Ok(Vec::new());
     }
-    let trainings = train_models(experiment, progress, &|_, _| {})?;
+    let trainings = train_models(experiment, progress, &|_, _| {}, Backfill::NONE)?;
     install_trainings(experiment, &learned, trainings.clone());
     Ok(trainings)
 }
@@ -396,6 +396,26 @@ pub(crate) fn learned_run<'a>(
     MethodRun::learned(Box::new(method), seed)
 }
 
+/// Work for the trainings' workers once no training is left to take:
+/// `run(k)` for `k` in `0..jobs`, each by the first worker free. Jobs taken
+/// this way share the trainings' cores instead of running beside them on
+/// cores of their own, which would put more threads than cores to work.
+#[derive(Clone, Copy)]
+pub(crate) struct Backfill<'a> {
+    /// How many jobs.
+    pub(crate) jobs: usize,
+    /// Does job `k`.
+    pub(crate) run: &'a (dyn Fn(usize) + Sync),
+}
+
+impl Backfill<'static> {
+    /// No work after the trainings.
+    pub(crate) const NONE: Backfill<'static> = Backfill {
+        jobs: 0,
+        run: &|_| {},
+    };
+}
+
 /// Trains every learned method's models of `experiment` (see
 /// [`train_learned`]), reading the experiment only. The jobs run on a pool
 /// of the configured threads, longest first (more spiders first, DQN before
@@ -404,11 +424,14 @@ pub(crate) fn learned_run<'a>(
 /// scheduling). The order changes no result: a training depends only on its
 /// own configuration and seed. The trainings are returned in job order.
 /// `after` runs on the worker that did a job, as soon as it is done (or
-/// loaded), with the job and its training.
+/// loaded), with the job and its training. Once every training has been
+/// taken, the workers take `backfill`'s jobs the same way (see [`Backfill`]);
+/// after a failed training they take none.
 pub(crate) fn train_models(
     experiment: &Experiment,
     progress: &dyn TrainProgress,
     after: &(dyn Fn(&TrainingJob, &CellTraining) + Sync),
+    backfill: Backfill<'_>,
 ) -> Result<Vec<CellTraining>, LearnersError> {
     let config = &experiment.config;
     let jobs = training_jobs(experiment)?;
@@ -428,14 +451,23 @@ pub(crate) fn train_models(
         after(job, &training);
         Ok(training)
     };
+    let total = order.len() + backfill.jobs;
     pool.broadcast(|_| {
-        while let Some(&index) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
+        loop {
+            let taken = next.fetch_add(1, Ordering::Relaxed);
+            if taken >= total {
+                break;
+            }
+            let Some(&index) = order.get(taken) else {
+                (backfill.run)(taken - order.len());
+                continue;
+            };
             let outcome = train_one(index);
             let failed = outcome.is_err();
             *slots[index].lock().expect("no worker panics holding it") = Some(outcome);
             if failed {
                 // The other workers finish their current job and take no new one.
-                next.store(order.len(), Ordering::Relaxed);
+                next.store(total, Ordering::Relaxed);
             }
         }
     });

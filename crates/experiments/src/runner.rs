@@ -1,7 +1,7 @@
 //! Runs a checked [`Experiment`]: every method on every cell, in parallel
 //! over cells and episodes, on a thread pool of the configured size; and
-//! [`train_and_run`], which evaluates the planners while the learners train
-//! and each training's cells as soon as it is done.
+//! [`train_and_run`], which evaluates each training's cells as soon as it is
+//! done and the planners on the trainings' workers as they come free.
 
 use std::sync::Mutex;
 
@@ -12,8 +12,8 @@ use serde::{Deserialize, Serialize};
 use crate::config::{ConfigError, Experiment, MethodRun};
 use crate::eval::{CellResult, EpisodeResult, Summary, evaluate};
 use crate::learners::{
-    CellTraining, LearnersError, TrainingJob, install_trainings, learned_methods, learned_run,
-    train_learned, train_models,
+    Backfill, CellTraining, LearnersError, TrainingJob, install_trainings, learned_methods,
+    learned_run, train_learned, train_models,
 };
 use crate::method::MethodError;
 use crate::training::TrainProgress;
@@ -152,13 +152,15 @@ pub fn run(experiment: &Experiment, progress: &dyn Progress) -> Result<RunResult
 
 /// Trains the learned methods and evaluates every method: what
 /// [`train_learned`] and then [`run`] do, with the same results, except
-/// that no core waits for another's work. The planners, which need no
-/// model, are evaluated while the learners train, on the cores that the
-/// trainings leave idle; and each training's cells are evaluated by the
-/// worker that trained it as soon as it is done, with the model that
-/// [`run`] would give them (the one the layout says serves the cell), so
-/// that evaluation fills the cores that the last trainings, finishing one
-/// by one, leave free.
+/// that no core waits for another's work. Each training's cells are
+/// evaluated by the worker that trained it as soon as it is done, with the
+/// model that [`run`] would give them (the one the layout says serves the
+/// cell); the planners, which need no model, are evaluated cell by cell by
+/// the same workers once every training has started, largest cells first,
+/// so that they fill the cores that the last trainings, finishing one by
+/// one, leave free. No more threads work than the configured number: a
+/// planner's planning time is measured on a core of its own, and no
+/// training shares its core.
 pub fn train_and_run(
     experiment: &mut Experiment,
     training: &dyn TrainProgress,
@@ -196,16 +198,27 @@ pub fn train_and_run(
             }
         }
     };
-    let (planner_cells, trainings) = std::thread::scope(|scope| {
-        let planners = scope.spawn(|| evaluate_runs(shared, &planners, &pool, progress));
-        let trainings = train_models(shared, training, &evaluate_training);
-        let planner_cells = planners
-            .join()
-            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
-        (planner_cells, trainings)
-    });
-    let trainings = trainings?;
-    let mut cells = planner_cells?;
+    // The planners' cells, largest first (a cell's cost grows with its
+    // spiders and flies), runs-major among equals.
+    let mut planner_cells: Vec<(usize, Scenario)> = planners
+        .iter()
+        .flat_map(|&m| shared.scenarios.iter().map(move |&s| (m, s)))
+        .collect();
+    planner_cells.sort_by_key(|(_, s)| std::cmp::Reverse(s.spiders() * s.flies()));
+    let evaluate_planner = |k: usize| {
+        let (m, scenario) = planner_cells[k];
+        let outcome = evaluate_cell(shared, m, scenario, &label, progress);
+        early
+            .lock()
+            .expect("no worker panics holding it")
+            .push(outcome);
+    };
+    let backfill = Backfill {
+        jobs: planner_cells.len(),
+        run: &evaluate_planner,
+    };
+    let trainings = train_models(shared, training, &evaluate_training, backfill)?;
+    let mut cells = Vec::new();
     for outcome in early.into_inner().expect("no worker panics holding it") {
         cells.push(outcome?);
     }

@@ -818,3 +818,48 @@ fn evaluating_each_training_as_it_ends_gives_what_training_then_running_gives() 
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
+
+/// What happened, in order: `"trained"` as a training finishes, the
+/// method's name as one of its cells does.
+#[derive(Default)]
+struct Events(std::sync::Mutex<Vec<String>>);
+
+impl Progress for Events {
+    fn cell_done(&self, result: &pursuit_experiments::CellResult) {
+        self.0.lock().unwrap().push(result.method.clone());
+    }
+}
+
+impl TrainProgress for Events {
+    fn trained(&self, _: usize, _: &pursuit_experiments::Trained) {
+        self.0.lock().unwrap().push("trained".into());
+    }
+}
+
+#[test]
+fn planners_wait_for_a_free_worker_instead_of_running_beside_the_trainings() {
+    // With one worker, the planners' cells are evaluated only once every
+    // training is done: beside the trainings, on threads of their own, they
+    // would share the trainings' cores and time their planning on a
+    // shared core (the closest cells here take far less than a training).
+    let dir = temp("backfill");
+    let mut config = learned_grid(
+        &dir,
+        vec![1, 2],
+        vec![1, 3],
+        &["closest", "mappo", "dqn"],
+        pursuit_experiments::Layout::PerSpiderCount,
+    );
+    config.threads = 1;
+    let mut experiment = config.validate().unwrap();
+    let events = Events::default();
+    let results = pursuit_experiments::train_and_run(&mut experiment, &events, &events).unwrap();
+    let events = events.0.into_inner().unwrap();
+    let last_training = events.iter().rposition(|e| e == "trained").unwrap();
+    let first_planner = events.iter().position(|e| e == "closest").unwrap();
+    assert_eq!(events.iter().filter(|e| *e == "trained").count(), 4);
+    assert_eq!(events.iter().filter(|e| *e == "closest").count(), 4);
+    assert!(first_planner > last_training, "{events:?}");
+    assert_eq!(results.cells.len(), 4 * (1 + 2));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
