@@ -332,7 +332,8 @@ pub fn train_learned(
         }
         return Ok(Vec::new());
     }
-    let trainings = train_models(experiment, progress, &|_, _| {}, Backfill::NONE)?;
+    let pool = crate::runner::pool(experiment.config.threads)?;
+    let trainings = train_models(experiment, &pool, progress, &|_, _| {}, Backfill::NONE)?;
     install_trainings(experiment, &learned, trainings.clone());
     Ok(trainings)
 }
@@ -417,8 +418,8 @@ impl Backfill<'static> {
 }
 
 /// Trains every learned method's models of `experiment` (see
-/// [`train_learned`]), reading the experiment only. The jobs run on a pool
-/// of the configured threads, longest first (more spiders first, DQN before
+/// [`train_learned`]), reading the experiment only. The jobs run on `pool`,
+/// longest first (more spiders first, DQN before
 /// MAPPO), each worker taking the next job as soon as it is free, so that
 /// no core idles while long trainings remain (greedy longest-processing-time
 /// scheduling). The order changes no result: a training depends only on its
@@ -429,13 +430,13 @@ impl Backfill<'static> {
 /// after a failed training they take none.
 pub(crate) fn train_models(
     experiment: &Experiment,
+    pool: &rayon::ThreadPool,
     progress: &dyn TrainProgress,
     after: &(dyn Fn(&TrainingJob, &CellTraining) + Sync),
     backfill: Backfill<'_>,
 ) -> Result<Vec<CellTraining>, LearnersError> {
     let config = &experiment.config;
     let jobs = training_jobs(experiment)?;
-    let pool = crate::runner::pool(config.threads)?;
     let order = longest_first(&jobs);
     let next = AtomicUsize::new(0);
     let slots: Vec<Mutex<Option<Result<CellTraining, LearnersError>>>> =

@@ -178,6 +178,12 @@ pub fn train_and_run(
     let shared: &Experiment = experiment;
     let label = rules_label(shared);
     let early: Mutex<Vec<Result<CellOutcome, MethodError>>> = Mutex::new(Vec::new());
+    let record = |outcome| {
+        early
+            .lock()
+            .expect("no worker panics holding it")
+            .push(outcome);
+    };
     let evaluate_training = |job: &TrainingJob, training: &CellTraining| {
         let config = &shared.config;
         // Runs keep the index `validate` gave them: `install_trainings`
@@ -190,38 +196,28 @@ pub fn train_and_run(
         let run = learned_run(config, &job.method, job.seed, [training]);
         for scenario in &shared.scenarios {
             if job.serves(config.training.layout, scenario) {
-                let outcome = evaluate_run(shared, &run, m, *scenario, &label, progress);
-                early
-                    .lock()
-                    .expect("no worker panics holding it")
-                    .push(outcome);
+                record(evaluate_run(shared, &run, m, *scenario, &label, progress));
             }
         }
     };
     // The planners' cells, largest first (a cell's cost grows with its
     // spiders and flies), runs-major among equals.
-    let mut planner_cells: Vec<(usize, Scenario)> = planners
-        .iter()
-        .flat_map(|&m| shared.scenarios.iter().map(move |&s| (m, s)))
-        .collect();
+    let mut planner_cells = run_cells(shared, &planners);
     planner_cells.sort_by_key(|(_, s)| std::cmp::Reverse(s.spiders() * s.flies()));
     let evaluate_planner = |k: usize| {
         let (m, scenario) = planner_cells[k];
-        let outcome = evaluate_cell(shared, m, scenario, &label, progress);
-        early
-            .lock()
-            .expect("no worker panics holding it")
-            .push(outcome);
+        record(evaluate_cell(shared, m, scenario, &label, progress));
     };
     let backfill = Backfill {
         jobs: planner_cells.len(),
         run: &evaluate_planner,
     };
-    let trainings = train_models(shared, training, &evaluate_training, backfill)?;
-    let mut cells = Vec::new();
-    for outcome in early.into_inner().expect("no worker panics holding it") {
-        cells.push(outcome?);
-    }
+    let trainings = train_models(shared, &pool, training, &evaluate_training, backfill)?;
+    let mut cells = early
+        .into_inner()
+        .expect("no worker panics holding it")
+        .into_iter()
+        .collect::<Result<Vec<_>, _>>()?;
     // The layouts' trainings serve every cell (`training_jobs` makes them so).
     let learned_runs = experiment
         .methods
@@ -256,10 +252,7 @@ fn evaluate_runs(
     progress: &dyn Progress,
 ) -> Result<Vec<CellOutcome>, ConfigError> {
     let label = rules_label(experiment);
-    let tasks: Vec<(usize, Scenario)> = runs
-        .iter()
-        .flat_map(|&m| experiment.scenarios.iter().map(move |&s| (m, s)))
-        .collect();
+    let tasks = run_cells(experiment, runs);
     let cells = pool.install(|| {
         tasks
             .par_iter()
@@ -267,6 +260,14 @@ fn evaluate_runs(
             .collect::<Result<Vec<_>, MethodError>>()
     })?;
     Ok(cells)
+}
+
+/// Every cell of the method runs `runs` as `(run, cell)`: runs-major, cells
+/// in configuration order.
+fn run_cells(experiment: &Experiment, runs: &[usize]) -> Vec<(usize, Scenario)> {
+    runs.iter()
+        .flat_map(|&m| experiment.scenarios.iter().map(move |&s| (m, s)))
+        .collect()
 }
 
 /// Evaluates method run `m` on one cell, with the configuration's episodes
