@@ -297,7 +297,7 @@ pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
         cells: AtomicUsize::new(0),
         total_cells,
     };
-    let started = Instant::now();
+    let (started, cpu_started) = (Instant::now(), pursuit_experiments::process_cpu_seconds());
     // With nothing to train (no learned method, or `--models`), `train_and_run`
     // loads the models and runs everything; the training bar then stays out.
     let silent = pursuit_experiments::Silent;
@@ -307,6 +307,15 @@ pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
     };
     let results = train_and_run(&mut experiment, training_progress, &progress)?;
     let wall = started.elapsed().as_secs_f64();
+    let cpu = cpu_started
+        .zip(pursuit_experiments::process_cpu_seconds())
+        .map_or(String::new(), |(from, to)| {
+            let cpu = to - from;
+            format!(
+                " ({cpu:.1} s of CPU time: {:.2} cores busy)",
+                cpu / wall.max(1e-9)
+            )
+        });
     if let Some(training) = &training {
         training.bar.finish_and_clear();
     }
@@ -315,8 +324,17 @@ pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
         let trainings = &experiment.trainings;
         let reused = trainings.iter().filter(|t| t.trained.reused).count();
         let seconds: f64 = trainings.iter().map(|t| t.trained.wall_seconds).sum();
+        // The CPU time of the trainings run now, where each has one.
+        let ran: Vec<_> = trainings.iter().filter(|t| !t.trained.reused).collect();
+        let cpu_seconds = ran
+            .iter()
+            .try_fold(0.0, |total, t| t.trained.cpu_seconds.map(|cpu| total + cpu))
+            .filter(|_| !ran.is_empty())
+            .map_or(String::new(), |cpu| {
+                format!(" ({cpu:.1} s of CPU time on the threads of those run now)")
+            });
         println!(
-            "{} trainings ({reused} found done in {}), {seconds:.1} s of training in all",
+            "{} trainings ({reused} found done in {}), {seconds:.1} s of training in all{cpu_seconds}",
             trainings.len(),
             experiment.config.out.join("models").display(),
         );
@@ -342,7 +360,7 @@ pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
     pursuit_fault::point("run-written-unmarked");
     lock.complete()?;
     println!(
-        "{} method runs × {} cells × {} episodes, trainings included, in {wall:.1} s; wrote {}:",
+        "{} method runs × {} cells × {} episodes, trainings included, in {wall:.1} s{cpu}; wrote {}:",
         experiment.methods.len(),
         experiment.scenarios.len(),
         config.episodes,

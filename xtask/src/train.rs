@@ -212,8 +212,11 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         }
     }
     let t = last.timing;
+    let cpu = trained
+        .cpu_seconds
+        .map_or(String::new(), |cpu| format!(", {cpu:.1} s of CPU time"));
     println!(
-        "trained {} steps in {:.1} s ({:.0} steps/s): rollout {:.1} s (network inference {:.1} s), updates {:.1} s",
+        "trained {} steps in {:.1} s{cpu} ({:.0} steps/s): rollout {:.1} s (network inference {:.1} s), updates {:.1} s",
         last.steps,
         trained.wall_seconds,
         last.steps as f64 / trained.wall_seconds,

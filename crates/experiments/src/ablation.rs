@@ -389,6 +389,7 @@ pub fn write_ablation(
                 "seed": t.seed,
                 "steps": t.trained.curve.last().map_or(0, |p| p.steps),
                 "wall_seconds": t.trained.wall_seconds,
+                "cpu_seconds": t.trained.cpu_seconds,
             })
         })
         .collect();

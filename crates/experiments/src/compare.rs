@@ -20,10 +20,11 @@ use serde_json::Value;
 
 /// JSON keys and CSV columns that hold measured time, left out of the
 /// comparison (the last four are a training curve's).
-pub const TIMING_KEYS: [&str; 8] = [
+pub const TIMING_KEYS: [&str; 9] = [
     "planning_ms",
     "planning_seconds",
     "wall_seconds",
+    "cpu_seconds",
     "seconds",
     "rollout_secs",
     "inference_secs",

@@ -13,6 +13,7 @@ mod ablation;
 mod bootstrap;
 mod compare;
 mod config;
+mod cpu_time;
 mod eval;
 mod figures;
 mod learned;
@@ -40,6 +41,7 @@ pub use compare::{TIMING_KEYS, run_differences};
 pub use config::{
     ConfigError, Experiment, ExperimentConfig, MethodRun, OptimumConfig, unstated_keys,
 };
+pub use cpu_time::{process_cpu_seconds, thread_cpu_seconds};
 pub use eval::{
     CellResult, EpisodeResult, EvalPlan, StepView, Summary, episode_rngs, episode_seed, evaluate,
     evaluate_cells, run_episode, run_episode_observed,

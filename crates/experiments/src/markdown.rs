@@ -422,9 +422,9 @@ fn training(md: &mut String, experiment: &Experiment) {
     );
     let _ = writeln!(
         md,
-        "| method | seed | spiders × flies trained on | steps | training time | steps/s | last 100 training episodes: mean length | reused |"
+        "| method | seed | spiders × flies trained on | steps | training time | share of a core | steps/s | last 100 training episodes: mean length | reused |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
     let records = training_records(experiment);
     for t in &records {
         let flies = match t.flies.as_slice() {
@@ -438,11 +438,15 @@ fn training(md: &mut String, experiment: &Experiment) {
         };
         let _ = writeln!(
             md,
-            "| {} | {} | {spiders}×{flies} | {} | {:.0} s | {:.0} | {} | {} |",
+            "| {} | {} | {spiders}×{flies} | {} | {:.0} s | {} | {:.0} | {} | {} |",
             t.method,
             t.seed,
             t.steps,
             t.wall_seconds,
+            t.cpu_seconds.map_or("–".into(), |cpu| format!(
+                "{:.2}",
+                cpu / t.wall_seconds.max(1e-9)
+            )),
             t.steps as f64 / t.wall_seconds.max(1e-9),
             t.final_mean_length
                 .map_or("–".into(), |l| format!("{l:.2}")),
@@ -465,9 +469,21 @@ fn training(md: &mut String, experiment: &Experiment) {
     } else {
         String::new()
     };
+    // The trainings' CPU time, where every training of this run has one.
+    let ran: Vec<_> = records.iter().filter(|t| !t.reused).collect();
+    let cpu = ran
+        .iter()
+        .map(|t| t.cpu_seconds)
+        .try_fold(0.0, |total, cpu| cpu.map(|cpu| total + cpu))
+        .filter(|_| !ran.is_empty())
+        .map_or(String::new(), |cpu| {
+            format!(" of wall time and {cpu:.0} s of CPU time on the trainings' threads")
+        });
     let _ = writeln!(
         md,
-        "\nTraining time of this run, summed over trainings: {total:.0} s{reused}.\n"
+        "\nTraining time of this run, summed over trainings: {total:.0} s{cpu}{reused}. \
+         A training's share of a core is its thread's CPU time over its wall time: \
+         below 1 where it waited for a core.\n"
     );
     let _ = writeln!(
         md,
@@ -600,6 +616,7 @@ mod tests {
             spider_mix: Vec::new(),
             steps: 2048,
             wall_seconds: 1.0,
+            cpu_seconds: None,
             reused: true,
             final_mean_length: None,
             kernels: kernels.map(str::to_owned),

@@ -111,6 +111,10 @@ pub struct TrainingRecord {
     pub steps: u64,
     /// Wall time of the training in seconds (of the original run when reused).
     pub wall_seconds: f64,
+    /// CPU time of the training's thread in seconds (of the original run
+    /// when reused); absent where the folder predates the record.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cpu_seconds: Option<f64>,
     /// Whether this run found the training done and loaded it.
     pub reused: bool,
     /// Mean length of the last training episodes (the curve's last point).
@@ -150,6 +154,7 @@ pub fn training_records(experiment: &Experiment) -> Vec<TrainingRecord> {
                 spider_mix: t.spider_mix.clone(),
                 steps: last.map_or(0, |p| p.steps),
                 wall_seconds: t.trained.wall_seconds,
+                cpu_seconds: t.trained.cpu_seconds,
                 reused: t.trained.reused,
                 final_mean_length: last.and_then(|p| p.mean_length),
                 kernels: t.trained.kernels.clone(),

@@ -130,6 +130,11 @@ pub struct Trained {
     pub curve: Vec<CurvePoint>,
     /// Wall time of the training in seconds (of the original run when reused).
     pub wall_seconds: f64,
+    /// CPU time of the training's thread in seconds (of the original run
+    /// when reused); `None` for folders written before it was recorded and
+    /// where the platform has no thread CPU clock. A training runs on one
+    /// thread, so `cpu_seconds / wall_seconds` is the share of a core it had.
+    pub cpu_seconds: Option<f64>,
     /// Whether the folder already held this training, which was loaded
     /// instead of trained again.
     pub reused: bool,
@@ -224,7 +229,7 @@ pub fn train_cell(
     }
     // Until the description is written, nothing in the folder is served.
     crate::lock::mark_incomplete(dir, "a training").map_err(|source| io(dir, source))?;
-    let start = Instant::now();
+    let (start, cpu_start) = (Instant::now(), crate::thread_cpu_seconds());
     let progress = &mut |point: &CurvePoint| {
         pursuit_fault::point("training-update");
         progress(point);
@@ -256,6 +261,9 @@ pub fn train_cell(
         }
     };
     let wall_seconds = start.elapsed().as_secs_f64();
+    let cpu_seconds = cpu_start
+        .zip(crate::thread_cpu_seconds())
+        .map(|(a, b)| b - a);
     write_curve(&dir.join(CURVE_FILE), &curve)?;
     let kernels = pursuit_learn::kernels();
     let timing = TimingFile {
@@ -264,6 +272,7 @@ pub fn train_cell(
         steps_per_fly_count: steps_per_fly_count.clone(),
         timing: curve.last().map(|p| p.timing).unwrap_or_default(),
         kernels: Some(kernels.clone()),
+        cpu_seconds,
     };
     let timing_path = dir.join(TIMING_FILE);
     let timing = serde_json::to_string_pretty(&timing).expect("timings serialise");
@@ -278,6 +287,7 @@ pub fn train_cell(
         steps_per_fly_count,
         curve,
         wall_seconds,
+        cpu_seconds,
         reused: false,
         kernels: Some(kernels),
     })
@@ -295,6 +305,10 @@ struct TimingFile {
     /// folders written before it was recorded.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     kernels: Option<String>,
+    /// CPU time of the training's thread; absent in folders written
+    /// before it was recorded, or where the platform has no thread clock.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    cpu_seconds: Option<f64>,
 }
 
 /// The training in `dir`, if it is complete and described exactly as
@@ -339,6 +353,7 @@ fn read_trained(dir: &Path, spec: &TrainSpec) -> Result<Trained, TrainError> {
         steps_per_fly_count: timing.steps_per_fly_count,
         curve,
         wall_seconds: timing.wall_seconds,
+        cpu_seconds: timing.cpu_seconds,
         reused: true,
         kernels: timing.kernels,
     })

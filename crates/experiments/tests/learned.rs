@@ -156,11 +156,27 @@ fn a_training_folder_is_reused_and_serves_only_its_shape() {
     let elsewhere = train_cell(&dir, &spec, &mut |_| panic!("trained again")).unwrap();
     assert!(elsewhere.reused);
     assert_eq!(elsewhere.kernels.as_deref(), Some("elsewhere V9"));
+    // The training's thread CPU time is recorded and read back: on Unix it
+    // is there, positive and no more than the wall time (tolerance 10 ms:
+    // the two clocks are read a few instructions apart), since a training
+    // runs on one thread.
+    #[cfg(unix)]
+    {
+        let cpu = first.cpu_seconds.expect("Unix has a thread CPU clock");
+        assert!(
+            cpu > 0.0 && cpu <= first.wall_seconds + 0.01,
+            "{cpu} s of CPU in {} s",
+            first.wall_seconds
+        );
+        assert_eq!(again.cpu_seconds, first.cpu_seconds);
+    }
     let mut older: serde_json::Value = serde_json::from_str(&timing).unwrap();
     older.as_object_mut().unwrap().remove("kernels");
+    older.as_object_mut().unwrap().remove("cpu_seconds");
     std::fs::write(&timing_path, older.to_string()).unwrap();
     let older = train_cell(&dir, &spec, &mut |_| panic!("trained again")).unwrap();
     assert_eq!((older.reused, older.kernels), (true, None));
+    assert_eq!(older.cpu_seconds, None);
     // Another seed is another training: the folder is trained over.
     let other = TrainSpec { seed: 4, ..spec };
     assert!(!train_cell(&dir, &other, &mut |_| {}).unwrap().reused);
