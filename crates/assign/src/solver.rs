@@ -109,10 +109,12 @@ impl<C: Cost> Solver<C> {
                 }
             }
         }
+        // Every column written above is one of the matrix's.
+        let (data, cols) = (costs.data(), costs.cols());
         let chosen = row_to_col
             .iter()
             .enumerate()
-            .map(|(row, &col)| costs.get(row, col));
+            .map(|(row, &col)| data[row * cols + col]);
         Ok(sum(chosen))
     }
 

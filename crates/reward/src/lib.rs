@@ -268,7 +268,13 @@ impl RewardTracker {
         let moved = event.outcome == MoveOutcome::Moved;
         let new_cell = moved & !self.visited[self.at(spider, event.to)];
         let oscillated = moved & (self.earlier[spider] == Some(event.to));
-        let when = |happened: bool, weight: f32| if happened { weight } else { 0.0 };
+        // `weight` where it happened, `+0.0` where not, in arithmetic rather
+        // than a branch: whether a spider was blocked, found a new cell or
+        // stepped back is as good as random to the branch predictor, and
+        // LLVM may not turn a product into a branch. (`+ 0.0` makes the
+        // product's `-0.0`, for a negative weight, the `+0.0` written
+        // before; it changes no other value but a weight of `-0.0`.)
+        let when = |happened: bool, weight: f32| weight * f32::from(u8::from(happened)) + 0.0;
         Components {
             capture: weights.capture * caught * remaining * remaining,
             proximity,

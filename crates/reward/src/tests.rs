@@ -208,6 +208,14 @@ fn boundary_and_collision_blocks() {
     for spider in &c {
         assert!(close(spider.step, -0.1));
     }
+    // A component that did not happen is `+0.0` bit for bit, whatever the
+    // sign of its weight (the three here are negative): a replay prints it
+    // as `0`, not `-0`, and the total's bits do not depend on it.
+    let zero = 0.0f32.to_bits();
+    assert_eq!(c[0].collision.to_bits(), zero);
+    assert_eq!(c[1].boundary.to_bits(), zero);
+    assert!(c.iter().all(|spider| spider.oscillation.to_bits() == zero));
+    assert!(c.iter().all(|spider| spider.exploration.to_bits() == zero));
 }
 
 #[test]
