@@ -14,36 +14,34 @@
 /// Seconds of CPU time the calling thread has used so far (`None` where
 /// the platform has no thread CPU clock).
 pub fn thread_cpu_seconds() -> Option<f64> {
-    #[cfg(unix)]
-    {
-        Some(seconds(rustix::time::clock_gettime(
-            rustix::time::ClockId::ThreadCPUTime,
-        )))
-    }
-    #[cfg(not(unix))]
-    {
-        None
-    }
+    read(Clock::Thread)
 }
 
 /// Seconds of CPU time the whole process (every thread) has used so far
 /// (`None` where the platform has no process CPU clock).
 pub fn process_cpu_seconds() -> Option<f64> {
-    #[cfg(unix)]
-    {
-        Some(seconds(rustix::time::clock_gettime(
-            rustix::time::ClockId::ProcessCPUTime,
-        )))
-    }
-    #[cfg(not(unix))]
-    {
-        None
-    }
+    read(Clock::Process)
+}
+
+#[derive(Clone, Copy)]
+enum Clock {
+    Thread,
+    Process,
 }
 
 #[cfg(unix)]
-fn seconds(time: rustix::time::Timespec) -> f64 {
-    time.tv_sec as f64 + time.tv_nsec as f64 * 1e-9
+fn read(clock: Clock) -> Option<f64> {
+    use rustix::time::{ClockId, clock_gettime};
+    let time = clock_gettime(match clock {
+        Clock::Thread => ClockId::ThreadCPUTime,
+        Clock::Process => ClockId::ProcessCPUTime,
+    });
+    Some(time.tv_sec as f64 + time.tv_nsec as f64 * 1e-9)
+}
+
+#[cfg(not(unix))]
+fn read(_: Clock) -> Option<f64> {
+    None
 }
 
 #[cfg(all(test, unix))]
