@@ -324,12 +324,8 @@ pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
         let trainings = &experiment.trainings;
         let reused = trainings.iter().filter(|t| t.trained.reused).count();
         let seconds: f64 = trainings.iter().map(|t| t.trained.wall_seconds).sum();
-        // The CPU time of the trainings run now, where each has one.
-        let ran: Vec<_> = trainings.iter().filter(|t| !t.trained.reused).collect();
-        let cpu_seconds = ran
-            .iter()
-            .try_fold(0.0, |total, t| t.trained.cpu_seconds.map(|cpu| total + cpu))
-            .filter(|_| !ran.is_empty())
+        let records = pursuit_experiments::training_records(&experiment);
+        let cpu_seconds = pursuit_experiments::new_trainings_cpu_seconds(&records)
             .map_or(String::new(), |cpu| {
                 format!(" ({cpu:.1} s of CPU time on the threads of those run now)")
             });

@@ -63,7 +63,8 @@ pub use marl_eval::{ENV as MARL_EVAL_ENV, export as marl_eval_export};
 pub use method::{BUILTIN, Method, MethodError, MethodParams, builtin, method_by_name};
 pub use output::{MARL_EVAL_FILE, OutputError, RunFiles, write_run};
 pub use report::{
-    Analysis, Gap, ResultsFile, TrainingRecord, analyse, csv, gaps, training_records,
+    Analysis, Gap, ResultsFile, TrainingRecord, analyse, csv, gaps, new_trainings_cpu_seconds,
+    training_records,
 };
 pub use runner::{
     CellOutcome, Optimum, Progress, RunResults, Silent, method_names, rules_label, run,

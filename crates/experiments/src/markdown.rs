@@ -469,16 +469,9 @@ fn training(md: &mut String, experiment: &Experiment) {
     } else {
         String::new()
     };
-    // The trainings' CPU time, where every training of this run has one.
-    let ran: Vec<_> = records.iter().filter(|t| !t.reused).collect();
-    let cpu = ran
-        .iter()
-        .map(|t| t.cpu_seconds)
-        .try_fold(0.0, |total, cpu| cpu.map(|cpu| total + cpu))
-        .filter(|_| !ran.is_empty())
-        .map_or(String::new(), |cpu| {
-            format!(" of wall time and {cpu:.0} s of CPU time on the trainings' threads")
-        });
+    let cpu = crate::new_trainings_cpu_seconds(&records).map_or(String::new(), |cpu| {
+        format!(" of wall time and {cpu:.0} s of CPU time on the trainings' threads")
+    });
     let _ = writeln!(
         md,
         "\nTraining time of this run, summed over trainings: {total:.0} s{cpu}{reused}. \
@@ -622,6 +615,27 @@ mod tests {
             kernels: kernels.map(str::to_owned),
             folder: "models/mappo/seed-1/2x1-2".into(),
         }
+    }
+
+    #[test]
+    fn the_cpu_total_counts_the_trainings_run_now_and_only_when_each_has_one() {
+        let ran = |cpu: Option<f64>| TrainingRecord {
+            reused: false,
+            cpu_seconds: cpu,
+            ..record(None)
+        };
+        let reused = TrainingRecord {
+            cpu_seconds: Some(100.0),
+            ..record(None)
+        };
+        let total = crate::new_trainings_cpu_seconds;
+        assert_eq!(
+            total(&[ran(Some(1.5)), reused.clone(), ran(Some(2.0))]),
+            Some(3.5)
+        );
+        assert_eq!(total(&[ran(Some(1.5)), ran(None)]), None);
+        assert_eq!(total(std::slice::from_ref(&reused)), None);
+        assert_eq!(total(&[]), None);
     }
 
     #[test]

@@ -164,6 +164,15 @@ pub fn training_records(experiment: &Experiment) -> Vec<TrainingRecord> {
         .collect()
 }
 
+/// The CPU time of the trainings `records` ran now (not reused), summed:
+/// `None` when there is none or one lacks it (older folders, or no thread
+/// clock).
+pub fn new_trainings_cpu_seconds(records: &[TrainingRecord]) -> Option<f64> {
+    let mut ran = records.iter().filter(|t| !t.reused).peekable();
+    ran.peek()?;
+    ran.try_fold(0.0, |total, t| t.cpu_seconds.map(|cpu| total + cpu))
+}
+
 /// The records as CSV, one row per method × cell, with a header.
 pub fn csv(cells: &[CellResult]) -> Result<String, csv::Error> {
     let mut writer = csv::Writer::from_writer(Vec::new());
