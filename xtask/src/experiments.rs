@@ -321,30 +321,26 @@ pub fn run_command(args: &ExperimentsArgs) -> Result<()> {
     }
     progress.bar.finish_and_clear();
     if !experiment.trainings.is_empty() {
-        let trainings = &experiment.trainings;
-        let reused = trainings.iter().filter(|t| t.trained.reused).count();
-        let seconds: f64 = trainings.iter().map(|t| t.trained.wall_seconds).sum();
         let records = pursuit_experiments::training_records(&experiment);
+        let reused = records.iter().filter(|t| t.reused).count();
+        let seconds: f64 = records.iter().map(|t| t.wall_seconds).sum();
         let cpu_seconds = pursuit_experiments::new_trainings_cpu_seconds(&records)
             .map_or(String::new(), |cpu| {
                 format!(" ({cpu:.1} s of CPU time on the threads of those run now)")
             });
         println!(
             "{} trainings ({reused} found done in {}), {seconds:.1} s of training in all{cpu_seconds}",
-            trainings.len(),
+            records.len(),
             experiment.config.out.join("models").display(),
         );
         let here = pursuit_learn::kernels();
-        let other = trainings
-            .iter()
-            .filter(|t| t.trained.other_kernels(&here).is_some())
-            .count();
+        let other = records.iter().filter(|t| t.other_kernels(&here)).count();
         if other > 0 {
             eprintln!(
                 "warning: {other} of {} trainings were made where Burn's kernels differ from \
                  this machine's `{here}` (report.md lists them): training them here would give \
                  other models",
-                trainings.len()
+                records.len()
             );
         }
     }
