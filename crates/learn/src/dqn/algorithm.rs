@@ -19,6 +19,7 @@ use crate::common::adam::Adam;
 use crate::common::backend::keep_freed_memory;
 use crate::common::clip::clip_global_norm;
 use crate::common::curve::{BestModel, CurvePoint, EarlyStopping, EpisodeWindow, Timing, Training};
+use crate::common::inference::HostSlotMlp;
 use crate::common::network::{SlotMlp, argmax};
 use crate::common::replay::{ReplayBatch, ReplayBuffer, ReplayShape, StepBatch};
 use crate::common::seed::{Stream, rng};
@@ -60,7 +61,7 @@ pub fn train(
         &mut rng(seed, Stream::Init, 0),
         &train_device,
     );
-    let mut target = online.valid();
+    let mut target = Target::new(online.valid(), config);
     let mut optim = Adam::new(1e-5);
     let mut run = Run::new(config, &spec, &shape, seed, device)?;
     let mut curve = Vec::new();
@@ -78,7 +79,7 @@ pub fn train(
             online = run.update(online, &target, &mut optim, &train_device);
         }
         if run.crossed(config.target_update) {
-            target = online.valid();
+            target = Target::new(online.valid(), config);
         }
         run.timing.update_secs += updating.elapsed().as_secs_f64();
         if run.crossed(config.steps_per_point) || run.steps >= config.total_steps {
@@ -98,6 +99,21 @@ pub fn train(
     };
     let counts = run.venv.steps_per_fly_count();
     Ok(best.into_training(online.valid(), run.steps, curve, counts, model))
+}
+
+/// The target networks, with their host copy where it computes their
+/// values (see [`crate::common::inference`]): they change only every
+/// `target_update` steps, so the copy is made once per change.
+struct Target {
+    net: SlotMlp,
+    host: Option<HostSlotMlp>,
+}
+
+impl Target {
+    fn new(net: SlotMlp, config: &ValidDqnConfig) -> Target {
+        let host = HostSlotMlp::new(&net, config.backend);
+        Target { net, host }
+    }
 }
 
 /// The state of a run between environment steps.
@@ -194,7 +210,8 @@ impl<'a> Run<'a> {
         // Under pure exploration no action needs the network.
         let q = (epsilon < 1.0).then(|| {
             let inference = Instant::now();
-            let q = q_values(net, &self.obs, [n, e, len], &self.device);
+            let host_net = HostSlotMlp::new(net, self.config.backend);
+            let q = q_values(net, host_net.as_ref(), &self.obs, [n, e, len], &self.device);
             self.timing.inference_secs += inference.elapsed().as_secs_f64();
             q
         });
@@ -267,7 +284,7 @@ impl<'a> Run<'a> {
     fn update(
         &mut self,
         online: SlotMlp,
-        target: &SlotMlp,
+        target: &Target,
         optim: &mut Adam,
         device: &Device,
     ) -> SlotMlp {
@@ -280,10 +297,14 @@ impl<'a> Run<'a> {
         );
         self.replay.sample(b, &mut self.replay_rng, &mut self.batch);
         let dims = [n, b, len];
-        let next_target = q_values(target, &self.batch.next_obs, dims, &self.device);
-        let next_online = c
-            .double
-            .then(|| q_values(&online.valid(), &self.batch.next_obs, dims, &self.device));
+        let next = |net: &SlotMlp, host_net: Option<&HostSlotMlp>| {
+            q_values(net, host_net, &self.batch.next_obs, dims, &self.device)
+        };
+        let next_target = next(&target.net, target.host.as_ref());
+        let next_online = c.double.then(|| {
+            let net = online.valid();
+            next(&net, HostSlotMlp::new(&net, c.backend).as_ref())
+        });
         td_targets(
             TdInputs {
                 rewards: &self.batch.rewards,

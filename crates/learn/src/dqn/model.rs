@@ -4,11 +4,11 @@
 
 use std::path::Path;
 
-use burn::tensor::{Device, Tensor, TensorData};
+use burn::tensor::Device;
 
 use super::hyperparams::DqnConfig;
-use crate::common::backend::host;
 use crate::common::folder;
+use crate::common::inference::{HostSlotMlp, forward_either};
 use crate::common::network::{BankShape, SlotEncoder, SlotLayout, SlotMlp};
 use crate::error::LearnError;
 
@@ -123,10 +123,16 @@ impl DqnModel {
 }
 
 /// Action values `[G, R, actions]` (flattened) of observations `[G, R, len]`,
-/// on the host.
-pub(crate) fn q_values(net: &SlotMlp, obs: &[f32], dims: [usize; 3], device: &Device) -> Vec<f32> {
-    let input = Tensor::<3>::from_data(TensorData::new(obs.to_vec(), dims), device);
-    host(net.forward(input))
+/// on the host: computed there by `host_net` where it serves them (the same
+/// bits; see [`crate::common::inference`]), through Burn otherwise.
+pub(crate) fn q_values(
+    net: &SlotMlp,
+    host_net: Option<&HostSlotMlp>,
+    obs: &[f32],
+    dims: [usize; 3],
+    device: &Device,
+) -> Vec<f32> {
+    forward_either(net, host_net, obs, dims, device)
 }
 
 fn load_with(dir: &Path, spec: ModelSpec, device: &Device) -> Result<DqnModel, LearnError> {

@@ -61,7 +61,7 @@ impl Policy for DqnPolicy {
             self.observer
                 .write_local(state, i, &mut self.obs[i * len..(i + 1) * len]);
         }
-        let q = q_values(&self.net, &self.obs, [n, 1, len], &self.device);
+        let q = q_values(&self.net, None, &self.obs, [n, 1, len], &self.device);
         let a = self.shape.actions();
         for (i, action) in actions.iter_mut().enumerate() {
             *action = Action::ALL[argmax(&q[i * a..(i + 1) * a])];

@@ -1,0 +1,558 @@
+//! A [`SlotMlp`]'s forward pass on the host, to the bit what Burn's flex
+//! backend computes, for the action values and logits that need no gradient.
+//!
+//! Through Burn, one forward pass of a small bank is some twenty tensor
+//! operations, each allocating, zeroing and filling its output. The slot
+//! encoder's are the costly ones: its `[G, R · slots, width]` product has
+//! only `width` (3 or 4) terms per output, so the copy of the slots out of
+//! the observation, the zeroing, the activation and the sum over slots are
+//! each a pass over an array ten times the size of the encoded observation.
+//! `perf` of a DQN training at 4 × 10 put a third of its time in the two
+//! gradient-free forward passes of each update (`docs/DECISIONS.md`, "The
+//! default grid", 2026-12-21). [`HostSlotMlp`] does the same arithmetic in
+//! one pass per layer over host vectors, and the encoder in one pass.
+//!
+//! It is Burn's result to the bit, not an approximation of it, where Burn's
+//! matrix product is `gemm`'s FMA kernel (flex on an x86-64 processor with
+//! AVX2 and FMA: macerator's `V3`, [`kernels`](super::backend::kernels)):
+//! - `gemm` (0.19) computes each output of a product whose depth `k` is at
+//!   most 512 (one depth block: `kc ≥ min(k, 512)` whatever the caches) as
+//!   one accumulator, starting from zero, updated by one fused multiply-add
+//!   per term in the order of `k`, and stores it as `1 · acc`;
+//! - depths of one or two, single rows and single columns go to its other
+//!   kernels (`gevv`, `gemv`), which round otherwise: [`HostSlotMlp::new`]
+//!   refuses networks with such layers, and [`HostSlotMlp::forward`] a
+//!   single row;
+//! - the bias is one rounded addition, ReLU is burn-flex's (`x` where `x`
+//!   is NaN or positive, `+0` otherwise), and the sum over slots is
+//!   burn-flex's `sum_dim` over a middle axis: each output starts at zero
+//!   and adds the slots in order.
+//!
+//! Where one of these does not hold (ndarray, `tanh`, another processor),
+//! there is no host network and the caller goes through Burn. A test
+//! compares the bits with Burn's forward pass on the shapes this crate uses.
+
+use burn::tensor::Tensor;
+
+use super::backend::{Backend, host};
+use super::network::{Activation, SlotLayout, SlotMlp};
+
+/// The deepest product computed on the host: `gemm`'s smallest depth block.
+const MAX_DEPTH: usize = 512;
+
+/// A copy of a [`SlotMlp`]'s weights on the host; see the module documentation.
+#[derive(Clone, Debug)]
+pub(crate) struct HostSlotMlp {
+    groups: usize,
+    encoder: Option<HostEncoder>,
+    layers: Vec<HostLayer>,
+}
+
+/// The slot encoder's weight `[G, width, hidden]` and layout.
+#[derive(Clone, Debug)]
+struct HostEncoder {
+    layout: SlotLayout,
+    hidden: usize,
+    weight: Vec<f32>,
+}
+
+/// One layer of the bank: weight `[G, input, stride]` (each row padded with
+/// zeros from `output` to `stride`, the next multiple of [`PAD`]), bias
+/// `[G, output]`.
+#[derive(Clone, Debug)]
+struct HostLayer {
+    input: usize,
+    output: usize,
+    weight: Vec<f32>,
+    bias: Vec<f32>,
+}
+
+impl HostSlotMlp {
+    /// A host copy of `net`, or `None` where the host would not compute
+    /// Burn's bits (see the module documentation): another backend than
+    /// flex, `tanh`, a processor without AVX2 and FMA, or a layer whose
+    /// product `gemm` computes with another kernel.
+    pub(crate) fn new(net: &SlotMlp, backend: Backend) -> Option<HostSlotMlp> {
+        let supported = backend == Backend::Flex
+            && net.mlp.activation == Activation::Relu
+            && fma_kernels()
+            && net
+                .slots
+                .as_ref()
+                .is_none_or(|s| s.activation == Activation::Relu);
+        if !supported {
+            return None;
+        }
+        let depth_ok = |k: usize, n: usize| (3..=MAX_DEPTH).contains(&k) && n >= 2;
+        let encoder = match &net.slots {
+            Some(slots) => {
+                let [_, width, hidden] = slots.weight.dims();
+                if !depth_ok(width, hidden) {
+                    return None;
+                }
+                Some(HostEncoder {
+                    layout: slots.layout,
+                    hidden,
+                    weight: host(slots.weight.val()),
+                })
+            }
+            None => None,
+        };
+        let mut layers = Vec::with_capacity(net.mlp.layers.len());
+        let mut groups = 0;
+        for layer in &net.mlp.layers {
+            let [g, input, output] = layer.weight.dims();
+            if !depth_ok(input, output) {
+                return None;
+            }
+            groups = g;
+            layers.push(HostLayer {
+                input,
+                output,
+                weight: padded(&host(layer.weight.val()), g * input, output),
+                bias: host(layer.bias.val()),
+            });
+        }
+        Some(HostSlotMlp {
+            groups,
+            encoder,
+            layers,
+        })
+    }
+
+    /// `[G, rows, observation] → [G, rows, outputs]` (flattened) into `out`,
+    /// as [`SlotMlp::forward`] would compute it; `false` (and `out` left
+    /// as it was) for a single row, which Burn computes with another kernel.
+    pub(crate) fn forward(&self, obs: &[f32], rows: usize, out: &mut Vec<f32>) -> bool {
+        if rows < 2 {
+            return false;
+        }
+        let g = self.groups;
+        let mut x = match &self.encoder {
+            Some(encoder) => encoder.forward(obs, g, rows),
+            None => obs.to_vec(),
+        };
+        let last = self.layers.len() - 1;
+        for (i, layer) in self.layers.iter().enumerate() {
+            assert_eq!(x.len(), g * rows * layer.input, "a layer's input");
+            let mut y = vec![0.0; g * rows * layer.output];
+            let stride = layer.output.next_multiple_of(PAD);
+            for group in 0..g {
+                dense(
+                    &x[group * rows * layer.input..(group + 1) * rows * layer.input],
+                    layer.input,
+                    &layer.weight[group * layer.input * stride..][..layer.input * stride],
+                    &layer.bias[group * layer.output..(group + 1) * layer.output],
+                    i < last,
+                    &mut y[group * rows * layer.output..(group + 1) * rows * layer.output],
+                );
+            }
+            x = y;
+        }
+        *out = x;
+        true
+    }
+}
+
+impl HostEncoder {
+    /// `[G, rows, observation] → [G, rows, head + hidden + tail]`, as
+    /// [`SlotEncoder::forward`](super::network::SlotEncoder::forward).
+    fn forward(&self, obs: &[f32], groups: usize, rows: usize) -> Vec<f32> {
+        let l = self.layout;
+        let (len, h) = (l.len(), self.hidden);
+        let width = l.head + h + l.tail;
+        assert_eq!(obs.len(), groups * rows * len, "observations");
+        let mut out = vec![0.0; groups * rows * width];
+        for g in 0..groups {
+            let weight = &self.weight[g * l.width * h..(g + 1) * l.width * h];
+            for r in 0..rows {
+                let o = &obs[(g * rows + r) * len..][..len];
+                let e = &mut out[(g * rows + r) * width..][..width];
+                e[..l.head].copy_from_slice(&o[..l.head]);
+                e[l.head + h..].copy_from_slice(&o[l.head + l.slots * l.width..]);
+                pool(
+                    &o[l.head..l.head + l.slots * l.width],
+                    weight,
+                    &mut e[l.head..l.head + h],
+                );
+            }
+        }
+        out
+    }
+}
+
+/// `rows` rows of `columns` values, each padded with zeros to the next
+/// multiple of [`PAD`].
+fn padded(matrix: &[f32], rows: usize, columns: usize) -> Vec<f32> {
+    let stride = columns.next_multiple_of(PAD);
+    let mut out = vec![0.0; rows * stride];
+    for (to, from) in out
+        .chunks_exact_mut(stride)
+        .zip(matrix.chunks_exact(columns))
+    {
+        to[..columns].copy_from_slice(from);
+    }
+    out
+}
+
+/// Whether `gemm` and macerator run their FMA kernels here (`x86_64 V3`).
+fn fma_kernels() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// burn-flex's ReLU: NaN and positive values pass, everything else is `+0`.
+#[inline(always)]
+fn relu(x: f32) -> f32 {
+    if x.is_nan() || x > 0.0 { x } else { 0.0 }
+}
+
+/// Outputs per register block of the kernels below (two AVX registers).
+const COLUMNS: usize = 16;
+/// Rows per register block of [`dense`].
+const ROWS: usize = 4;
+/// A layer's weight rows are padded with zero columns to a multiple of this
+/// (one AVX register), so that every block of columns is a full one.
+const PAD: usize = 8;
+
+/// `y = x · w + b` over the rows of `x` (`input` wide; `w` is `[input,
+/// stride]`, zero-padded beyond `b.len()` columns), then ReLU if `activate`:
+/// each output one FMA chain from zero over the depth, then one rounded
+/// addition of the bias (see the module documentation). Blocks of up to
+/// [`ROWS`] × [`COLUMNS`] outputs stay in registers over the whole depth.
+#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
+fn dense(x: &[f32], input: usize, w: &[f32], b: &[f32], activate: bool, y: &mut [f32]) {
+    let (output, stride) = (b.len(), w.len() / input);
+    let rows = x.len() / input;
+    let mut r0 = 0;
+    while r0 < rows {
+        if rows - r0 >= ROWS {
+            dense_rows::<ROWS>(x, input, r0, w, stride, b, activate, y);
+            r0 += ROWS;
+        } else {
+            dense_rows::<1>(x, input, r0, w, stride, b, activate, y);
+            r0 += 1;
+        }
+    }
+    debug_assert_eq!(y.len(), rows * output);
+}
+
+/// Rows `r0 .. r0 + R` of [`dense`].
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn dense_rows<const R: usize>(
+    x: &[f32],
+    input: usize,
+    r0: usize,
+    w: &[f32],
+    stride: usize,
+    b: &[f32],
+    activate: bool,
+    y: &mut [f32],
+) {
+    let output = b.len();
+    let mut j0 = 0;
+    while j0 < output {
+        if stride - j0 >= COLUMNS {
+            let acc = block::<R, COLUMNS>(x, input, r0, w, stride, j0);
+            store(&acc, r0, j0, b, activate, y);
+            j0 += COLUMNS;
+        } else {
+            let acc = block::<R, PAD>(x, input, r0, w, stride, j0);
+            store(&acc, r0, j0, b, activate, y);
+            j0 += PAD;
+        }
+    }
+}
+
+/// The FMA chains of outputs `[r0, r0 + R) × [j0, j0 + C)`.
+#[inline(always)]
+fn block<const R: usize, const C: usize>(
+    x: &[f32],
+    input: usize,
+    r0: usize,
+    w: &[f32],
+    stride: usize,
+    j0: usize,
+) -> [[f32; C]; R] {
+    let mut acc = [[0.0f32; C]; R];
+    let rows: [&[f32]; R] = std::array::from_fn(|r| &x[(r0 + r) * input..][..input]);
+    for k in 0..input {
+        let wk: &[f32; C] = w[k * stride + j0..][..C].try_into().expect("a padded row");
+        for (acc, row) in acc.iter_mut().zip(&rows) {
+            let a = row[k];
+            for (acc, &wv) in acc.iter_mut().zip(wk) {
+                *acc = a.mul_add(wv, *acc);
+            }
+        }
+    }
+    acc
+}
+
+/// Adds the bias to a block, applies ReLU if `activate`, and stores the
+/// columns that are outputs (not padding).
+#[inline(always)]
+fn store<const R: usize, const C: usize>(
+    acc: &[[f32; C]; R],
+    r0: usize,
+    j0: usize,
+    b: &[f32],
+    activate: bool,
+    y: &mut [f32],
+) {
+    let output = b.len();
+    let n = (output - j0).min(C);
+    for (r, acc) in acc.iter().enumerate() {
+        let yr = &mut y[(r0 + r) * output + j0..][..n];
+        for ((y, &v), &bias) in yr.iter_mut().zip(acc).zip(&b[j0..j0 + n]) {
+            let v = v + bias;
+            *y = if activate { relu(v) } else { v };
+        }
+    }
+}
+
+/// One observation's slots `[slots, width]` through the encoder's weight
+/// `[width, hidden]` and ReLU, summed over slots from zero into `pooled`,
+/// [`COLUMNS`] outputs at a time.
+#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
+fn pool(slots: &[f32], weight: &[f32], pooled: &mut [f32]) {
+    let hidden = pooled.len();
+    let width = weight.len() / hidden;
+    let mut j0 = 0;
+    while j0 + COLUMNS <= hidden {
+        let mut sum = [0.0f32; COLUMNS];
+        for slot in slots.chunks_exact(width) {
+            let mut acc = [0.0f32; COLUMNS];
+            for (k, &a) in slot.iter().enumerate() {
+                let wk: &[f32; COLUMNS] = weight[k * hidden + j0..][..COLUMNS].try_into().unwrap();
+                for (acc, &wv) in acc.iter_mut().zip(wk) {
+                    *acc = a.mul_add(wv, *acc);
+                }
+            }
+            for (sum, &v) in sum.iter_mut().zip(&acc) {
+                *sum += relu(v);
+            }
+        }
+        pooled[j0..j0 + COLUMNS].copy_from_slice(&sum);
+        j0 += COLUMNS;
+    }
+    for j in j0..hidden {
+        let mut sum = 0.0f32;
+        for slot in slots.chunks_exact(width) {
+            let mut acc = 0.0f32;
+            for (k, &a) in slot.iter().enumerate() {
+                acc = a.mul_add(weight[k * hidden + j], acc);
+            }
+            sum += relu(acc);
+        }
+        pooled[j] = sum;
+    }
+}
+
+/// `net`'s outputs for `obs` `[G, rows, len]`, on the host where `host_net`
+/// is there and serves `rows`, through Burn otherwise.
+pub(crate) fn forward_either(
+    net: &SlotMlp,
+    host_net: Option<&HostSlotMlp>,
+    obs: &[f32],
+    dims: [usize; 3],
+    device: &burn::tensor::Device,
+) -> Vec<f32> {
+    let mut out = Vec::new();
+    if host_net.is_some_and(|h| h.forward(obs, dims[1], &mut out)) {
+        return out;
+    }
+    let input = Tensor::<3>::from_data(burn::tensor::TensorData::new(obs.to_vec(), dims), device);
+    host(net.forward(input))
+}
+
+#[cfg(test)]
+mod tests {
+    use burn::module::Param;
+    use burn::tensor::{Device, TensorData};
+    use rand::{Rng, SeedableRng};
+
+    use super::*;
+    use crate::common::network::BankShape;
+    use pursuit_env::SimRng;
+
+    fn normal(rng: &mut SimRng, n: usize) -> Vec<f32> {
+        (0..n).map(|_| rng.random::<f32>() * 2.0 - 1.0).collect()
+    }
+
+    /// A bank with random weights and biases (trained banks have non-zero biases).
+    fn bank(
+        slots: Option<(SlotLayout, usize)>,
+        shape: &BankShape,
+        rng: &mut SimRng,
+        device: &Device,
+    ) -> SlotMlp {
+        let mut net = SlotMlp::init(slots, shape, 1.0, rng, device);
+        for layer in &mut net.mlp.layers {
+            let [g, _, out] = layer.bias.dims();
+            let values = normal(rng, g * out);
+            layer.bias = Param::from_data(TensorData::new(values, [g, 1, out]), device);
+        }
+        net
+    }
+
+    /// Observations with empty slots (all zeros), negative zeros and exact
+    /// zeros among random values.
+    fn observations(
+        layout: Option<SlotLayout>,
+        len: usize,
+        count: usize,
+        rng: &mut SimRng,
+    ) -> Vec<f32> {
+        let mut obs = normal(rng, count * len);
+        for (i, x) in obs.iter_mut().enumerate() {
+            match i % 13 {
+                0 => *x = -0.0,
+                5 => *x = 0.0,
+                _ => {}
+            }
+        }
+        if let Some(l) = layout {
+            for row in obs.chunks_exact_mut(len) {
+                let empty = rng.random_range(0..=l.slots);
+                for slot in l.slots - empty..l.slots {
+                    row[l.head + slot * l.width..][..l.width].fill(0.0);
+                }
+            }
+        }
+        obs
+    }
+
+    fn bits(values: &[f32]) -> Vec<u32> {
+        values.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// The host's forward pass gives Burn's (flex) bits on every shape of
+    /// this crate's networks and on odd ones: row counts that leave a
+    /// partial block, widths that are not multiples of a block, no encoder,
+    /// no tail, slots of three entries. If the host summed in another
+    /// order, started a chain elsewhere than at zero or fused the bias into
+    /// it, some output would differ in its last bits.
+    #[test]
+    fn the_host_forward_pass_is_burns_to_the_bit() {
+        if !fma_kernels() {
+            eprintln!("no AVX2 and FMA here: the host forward pass is not used");
+            return;
+        }
+        let device = Backend::Flex.device();
+        let mut rng = SimRng::seed_from_u64(11);
+        let layouts = [
+            Some(SlotLayout {
+                head: 2,
+                slots: 10,
+                width: 4,
+                tail: 5,
+            }),
+            Some(SlotLayout {
+                head: 2,
+                slots: 7,
+                width: 3,
+                tail: 0,
+            }),
+            None,
+        ];
+        for layout in layouts {
+            for (groups, hidden, output, encoder) in [
+                (4, vec![64, 64], 5, 32),
+                (1, vec![20], 9, 12),
+                (3, vec![64, 64], 5, 17),
+            ] {
+                let len = layout.map_or(47, |l| l.len());
+                let slots = layout.map(|l| (l, encoder));
+                let shape = BankShape {
+                    groups,
+                    input: layout.map_or(len, |l| l.head + l.tail + encoder),
+                    hidden,
+                    output,
+                    activation: Activation::Relu,
+                };
+                let net = bank(slots, &shape, &mut rng, &device);
+                let host_net = HostSlotMlp::new(&net, Backend::Flex).expect("a supported network");
+                for rows in [2, 3, 5, 16, 37, 128] {
+                    let obs = observations(layout, len, groups * rows, &mut rng);
+                    let input = Tensor::<3>::from_data(
+                        TensorData::new(obs.clone(), [groups, rows, len]),
+                        &device,
+                    );
+                    let burn = host(net.forward(input));
+                    let mut ours = Vec::new();
+                    assert!(host_net.forward(&obs, rows, &mut ours));
+                    assert_eq!(
+                        bits(&ours),
+                        bits(&burn),
+                        "{layout:?}, {groups} groups, {rows} rows"
+                    );
+                }
+                assert!(
+                    !host_net.forward(
+                        &observations(layout, len, groups, &mut rng),
+                        1,
+                        &mut Vec::new()
+                    ),
+                    "a single row is Burn's"
+                );
+            }
+        }
+    }
+
+    /// Networks whose forward pass the host would not compute to Burn's
+    /// bits get no host copy.
+    #[test]
+    fn other_backends_activations_and_depths_stay_with_burn() {
+        let mut rng = SimRng::seed_from_u64(3);
+        let layout = SlotLayout {
+            head: 2,
+            slots: 4,
+            width: 4,
+            tail: 0,
+        };
+        let shape = |activation, input| BankShape {
+            groups: 2,
+            input,
+            hidden: vec![8],
+            output: 5,
+            activation,
+        };
+        let flex = Backend::Flex.device();
+        let relu = bank(
+            Some((layout, 6)),
+            &shape(Activation::Relu, 8),
+            &mut rng,
+            &flex,
+        );
+        assert_eq!(
+            HostSlotMlp::new(&relu, Backend::Flex).is_some(),
+            fma_kernels()
+        );
+        assert!(HostSlotMlp::new(&relu, Backend::Ndarray).is_none());
+        let tanh = bank(
+            Some((layout, 6)),
+            &shape(Activation::Tanh, 8),
+            &mut rng,
+            &flex,
+        );
+        assert!(HostSlotMlp::new(&tanh, Backend::Flex).is_none());
+        let thin = SlotLayout { width: 2, ..layout };
+        let shallow = bank(
+            Some((thin, 6)),
+            &shape(Activation::Relu, 8),
+            &mut rng,
+            &flex,
+        );
+        assert!(
+            HostSlotMlp::new(&shallow, Backend::Flex).is_none(),
+            "a depth of 2 is gemm's gevv"
+        );
+    }
+}
