@@ -19,10 +19,12 @@
 //!   most 512 (one depth block: `kc ≥ min(k, 512)` whatever the caches) as
 //!   one accumulator, starting from zero, updated by one fused multiply-add
 //!   per term in the order of `k`, and stores it as `1 · acc`;
-//! - depths of one or two, single rows and single columns go to its other
-//!   kernels (`gevv`, `gemv`), which round otherwise: [`HostSlotMlp::new`]
-//!   refuses networks with such layers, and [`HostSlotMlp::forward`] a
-//!   single row;
+//! - a product of one row goes to its `gemv` kernel, whose chain starts
+//!   with the product of the first terms instead (the same value but for
+//!   the sign of a zero), and the host does the same there ([`Chain`]);
+//! - depths of one or two and single columns go to kernels that round
+//!   otherwise (`gevv`, another `gemv`): [`HostSlotMlp::new`] refuses
+//!   networks with such layers;
 //! - the bias is one rounded addition, ReLU is burn-flex's (`x` where `x`
 //!   is NaN or positive, `+0` otherwise), and the sum over slots is
 //!   burn-flex's `sum_dim` over a middle axis: each output starts at zero
@@ -69,11 +71,12 @@ struct HostLayer {
 
 impl HostSlotMlp {
     /// A host copy of `net`, or `None` where the host would not compute
-    /// Burn's bits (see the module documentation): another backend than
-    /// flex, `tanh`, a processor without AVX2 and FMA, or a layer whose
+    /// Burn's bits (see the module documentation): a network on another
+    /// backend than flex, `tanh`, a processor without AVX2 and FMA, or a layer whose
     /// product `gemm` computes with another kernel.
-    pub(crate) fn new(net: &SlotMlp, backend: Backend) -> Option<HostSlotMlp> {
-        let supported = backend == Backend::Flex
+    pub(crate) fn new(net: &SlotMlp) -> Option<HostSlotMlp> {
+        let device = net.mlp.layers.first()?.weight.val().device();
+        let supported = device == Backend::Flex.device()
             && net.mlp.activation == Activation::Relu
             && fma_kernels()
             && net
@@ -120,13 +123,9 @@ impl HostSlotMlp {
         })
     }
 
-    /// `[G, rows, observation] → [G, rows, outputs]` (flattened) into `out`,
-    /// as [`SlotMlp::forward`] would compute it; `false` (and `out` left
-    /// as it was) for a single row, which Burn computes with another kernel.
-    pub(crate) fn forward(&self, obs: &[f32], rows: usize, out: &mut Vec<f32>) -> bool {
-        if rows < 2 {
-            return false;
-        }
+    /// `[G, rows, observation] → [G, rows, outputs]` (flattened), as
+    /// [`SlotMlp::forward`] computes it.
+    pub(crate) fn forward(&self, obs: &[f32], rows: usize) -> Vec<f32> {
         let g = self.groups;
         let mut x = match &self.encoder {
             Some(encoder) => encoder.forward(obs, g, rows),
@@ -144,13 +143,13 @@ impl HostSlotMlp {
                     &layer.weight[group * layer.input * stride..][..layer.input * stride],
                     &layer.bias[group * layer.output..(group + 1) * layer.output],
                     i < last,
+                    Chain::of(rows),
                     &mut y[group * rows * layer.output..(group + 1) * rows * layer.output],
                 );
             }
             x = y;
         }
-        *out = x;
-        true
+        x
     }
 }
 
@@ -163,6 +162,8 @@ impl HostEncoder {
         let width = l.head + h + l.tail;
         assert_eq!(obs.len(), groups * rows * len, "observations");
         let mut out = vec![0.0; groups * rows * width];
+        // The encoder's product has `rows · slots` rows per group.
+        let chain = Chain::of(rows * l.slots);
         for g in 0..groups {
             let weight = &self.weight[g * l.width * h..(g + 1) * l.width * h];
             for r in 0..rows {
@@ -173,11 +174,43 @@ impl HostEncoder {
                 pool(
                     &o[l.head..l.head + l.slots * l.width],
                     weight,
+                    chain,
                     &mut e[l.head..l.head + h],
                 );
             }
         }
         out
+    }
+}
+
+/// How `gemm` starts an output's chain of fused multiply-adds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Chain {
+    /// From zero: `acc = fma(x₀, w₀, 0)`, then `fma(xₖ, wₖ, acc)` (its
+    /// matrix kernel).
+    FromZero,
+    /// From the first product: `acc = x₀ · w₀`, then `fma(xₖ, wₖ, acc)`
+    /// (its `gemv` kernel, for a product of one row).
+    FromProduct,
+}
+
+impl Chain {
+    /// The chain of a product with `rows` rows.
+    fn of(rows: usize) -> Chain {
+        if rows == 1 {
+            Chain::FromProduct
+        } else {
+            Chain::FromZero
+        }
+    }
+
+    /// The chain of one output over `terms` of `(x, w)`, in order.
+    #[inline(always)]
+    fn first(self, x: f32, w: f32) -> f32 {
+        match self {
+            Chain::FromZero => x.mul_add(w, 0.0),
+            Chain::FromProduct => x * w,
+        }
     }
 }
 
@@ -227,16 +260,24 @@ const PAD: usize = 8;
 /// addition of the bias (see the module documentation). Blocks of up to
 /// [`ROWS`] × [`COLUMNS`] outputs stay in registers over the whole depth.
 #[multiversion::multiversion(targets("x86_64+avx2+fma"))]
-fn dense(x: &[f32], input: usize, w: &[f32], b: &[f32], activate: bool, y: &mut [f32]) {
+fn dense(
+    x: &[f32],
+    input: usize,
+    w: &[f32],
+    b: &[f32],
+    activate: bool,
+    chain: Chain,
+    y: &mut [f32],
+) {
     let (output, stride) = (b.len(), w.len() / input);
     let rows = x.len() / input;
     let mut r0 = 0;
     while r0 < rows {
         if rows - r0 >= ROWS {
-            dense_rows::<ROWS>(x, input, r0, w, stride, b, activate, y);
+            dense_rows::<ROWS>(x, input, r0, w, stride, b, activate, chain, y);
             r0 += ROWS;
         } else {
-            dense_rows::<1>(x, input, r0, w, stride, b, activate, y);
+            dense_rows::<1>(x, input, r0, w, stride, b, activate, chain, y);
             r0 += 1;
         }
     }
@@ -254,17 +295,18 @@ fn dense_rows<const R: usize>(
     stride: usize,
     b: &[f32],
     activate: bool,
+    chain: Chain,
     y: &mut [f32],
 ) {
     let output = b.len();
     let mut j0 = 0;
     while j0 < output {
         if stride - j0 >= COLUMNS {
-            let acc = block::<R, COLUMNS>(x, input, r0, w, stride, j0);
+            let acc = block::<R, COLUMNS>(x, input, r0, w, stride, j0, chain);
             store(&acc, r0, j0, b, activate, y);
             j0 += COLUMNS;
         } else {
-            let acc = block::<R, PAD>(x, input, r0, w, stride, j0);
+            let acc = block::<R, PAD>(x, input, r0, w, stride, j0, chain);
             store(&acc, r0, j0, b, activate, y);
             j0 += PAD;
         }
@@ -280,10 +322,18 @@ fn block<const R: usize, const C: usize>(
     w: &[f32],
     stride: usize,
     j0: usize,
+    chain: Chain,
 ) -> [[f32; C]; R] {
-    let mut acc = [[0.0f32; C]; R];
     let rows: [&[f32]; R] = std::array::from_fn(|r| &x[(r0 + r) * input..][..input]);
-    for k in 0..input {
+    let mut acc = [[0.0f32; C]; R];
+    let w0: &[f32; C] = w[j0..][..C].try_into().expect("a padded row");
+    for (acc, row) in acc.iter_mut().zip(&rows) {
+        let a = row[0];
+        for (acc, &wv) in acc.iter_mut().zip(w0) {
+            *acc = chain.first(a, wv);
+        }
+    }
+    for k in 1..input {
         let wk: &[f32; C] = w[k * stride + j0..][..C].try_into().expect("a padded row");
         for (acc, row) in acc.iter_mut().zip(&rows) {
             let a = row[k];
@@ -321,16 +371,22 @@ fn store<const R: usize, const C: usize>(
 /// `[width, hidden]` and ReLU, summed over slots from zero into `pooled`,
 /// [`COLUMNS`] outputs at a time.
 #[multiversion::multiversion(targets("x86_64+avx2+fma"))]
-fn pool(slots: &[f32], weight: &[f32], pooled: &mut [f32]) {
+fn pool(slots: &[f32], weight: &[f32], chain: Chain, pooled: &mut [f32]) {
     let hidden = pooled.len();
     let width = weight.len() / hidden;
     let mut j0 = 0;
     while j0 + COLUMNS <= hidden {
         let mut sum = [0.0f32; COLUMNS];
         for slot in slots.chunks_exact(width) {
+            let w0: &[f32; COLUMNS] = weight[j0..][..COLUMNS].try_into().expect("a full block");
             let mut acc = [0.0f32; COLUMNS];
-            for (k, &a) in slot.iter().enumerate() {
-                let wk: &[f32; COLUMNS] = weight[k * hidden + j0..][..COLUMNS].try_into().unwrap();
+            for (acc, &wv) in acc.iter_mut().zip(w0) {
+                *acc = chain.first(slot[0], wv);
+            }
+            for (k, &a) in slot.iter().enumerate().skip(1) {
+                let wk: &[f32; COLUMNS] = weight[k * hidden + j0..][..COLUMNS]
+                    .try_into()
+                    .expect("a full block");
                 for (acc, &wv) in acc.iter_mut().zip(wk) {
                     *acc = a.mul_add(wv, *acc);
                 }
@@ -345,8 +401,8 @@ fn pool(slots: &[f32], weight: &[f32], pooled: &mut [f32]) {
     for j in j0..hidden {
         let mut sum = 0.0f32;
         for slot in slots.chunks_exact(width) {
-            let mut acc = 0.0f32;
-            for (k, &a) in slot.iter().enumerate() {
+            let mut acc = chain.first(slot[0], weight[j]);
+            for (k, &a) in slot.iter().enumerate().skip(1) {
                 acc = a.mul_add(weight[k * hidden + j], acc);
             }
             sum += relu(acc);
@@ -356,7 +412,7 @@ fn pool(slots: &[f32], weight: &[f32], pooled: &mut [f32]) {
 }
 
 /// `net`'s outputs for `obs` `[G, rows, len]`, on the host where `host_net`
-/// is there and serves `rows`, through Burn otherwise.
+/// is there, through Burn otherwise.
 pub(crate) fn forward_either(
     net: &SlotMlp,
     host_net: Option<&HostSlotMlp>,
@@ -364,9 +420,8 @@ pub(crate) fn forward_either(
     dims: [usize; 3],
     device: &burn::tensor::Device,
 ) -> Vec<f32> {
-    let mut out = Vec::new();
-    if host_net.is_some_and(|h| h.forward(obs, dims[1], &mut out)) {
-        return out;
+    if let Some(host_net) = host_net {
+        return host_net.forward(obs, dims[1]);
     }
     let input = Tensor::<3>::from_data(burn::tensor::TensorData::new(obs.to_vec(), dims), device);
     host(net.forward(input))
@@ -396,7 +451,9 @@ mod tests {
         let mut net = SlotMlp::init(slots, shape, 1.0, rng, device);
         for layer in &mut net.mlp.layers {
             let [g, _, out] = layer.bias.dims();
-            let values = normal(rng, g * out);
+            // Negative zeros too: they keep the sign of a zero chain.
+            let mut values = normal(rng, g * out);
+            values.iter_mut().step_by(7).for_each(|b| *b = -0.0);
             layer.bias = Param::from_data(TensorData::new(values, [g, 1, out]), device);
         }
         net
@@ -434,8 +491,8 @@ mod tests {
     }
 
     /// The host's forward pass gives Burn's (flex) bits on every shape of
-    /// this crate's networks and on odd ones: row counts that leave a
-    /// partial block, widths that are not multiples of a block, no encoder,
+    /// this crate's networks and on odd ones: one row (`gemv`), row counts
+    /// that leave a partial block, one slot, widths that are not multiples of a block, no encoder,
     /// no tail, slots of three entries. If the host summed in another
     /// order, started a chain elsewhere than at zero or fused the bias into
     /// it, some output would differ in its last bits.
@@ -460,6 +517,13 @@ mod tests {
                 width: 3,
                 tail: 0,
             }),
+            // One slot: one row is a one-row product in the encoder too.
+            Some(SlotLayout {
+                head: 2,
+                slots: 1,
+                width: 4,
+                tail: 5,
+            }),
             None,
         ];
         for layout in layouts {
@@ -478,30 +542,21 @@ mod tests {
                     activation: Activation::Relu,
                 };
                 let net = bank(slots, &shape, &mut rng, &device);
-                let host_net = HostSlotMlp::new(&net, Backend::Flex).expect("a supported network");
-                for rows in [2, 3, 5, 16, 37, 128] {
+                let host_net = HostSlotMlp::new(&net).expect("a supported network");
+                for rows in [1, 2, 3, 5, 16, 37, 128] {
                     let obs = observations(layout, len, groups * rows, &mut rng);
                     let input = Tensor::<3>::from_data(
                         TensorData::new(obs.clone(), [groups, rows, len]),
                         &device,
                     );
                     let burn = host(net.forward(input));
-                    let mut ours = Vec::new();
-                    assert!(host_net.forward(&obs, rows, &mut ours));
+                    let ours = host_net.forward(&obs, rows);
                     assert_eq!(
                         bits(&ours),
                         bits(&burn),
                         "{layout:?}, {groups} groups, {rows} rows"
                     );
                 }
-                assert!(
-                    !host_net.forward(
-                        &observations(layout, len, groups, &mut rng),
-                        1,
-                        &mut Vec::new()
-                    ),
-                    "a single row is Burn's"
-                );
             }
         }
     }
@@ -517,41 +572,30 @@ mod tests {
             width: 4,
             tail: 0,
         };
-        let shape = |activation, input| BankShape {
+        let shape = |activation| BankShape {
             groups: 2,
-            input,
+            input: 8,
             hidden: vec![8],
             output: 5,
             activation,
         };
         let flex = Backend::Flex.device();
-        let relu = bank(
+        let relu = bank(Some((layout, 6)), &shape(Activation::Relu), &mut rng, &flex);
+        assert_eq!(HostSlotMlp::new(&relu).is_some(), fma_kernels());
+        let ndarray = Backend::Ndarray.device();
+        let elsewhere = bank(
             Some((layout, 6)),
-            &shape(Activation::Relu, 8),
+            &shape(Activation::Relu),
             &mut rng,
-            &flex,
+            &ndarray,
         );
-        assert_eq!(
-            HostSlotMlp::new(&relu, Backend::Flex).is_some(),
-            fma_kernels()
-        );
-        assert!(HostSlotMlp::new(&relu, Backend::Ndarray).is_none());
-        let tanh = bank(
-            Some((layout, 6)),
-            &shape(Activation::Tanh, 8),
-            &mut rng,
-            &flex,
-        );
-        assert!(HostSlotMlp::new(&tanh, Backend::Flex).is_none());
+        assert!(HostSlotMlp::new(&elsewhere).is_none(), "ndarray");
+        let tanh = bank(Some((layout, 6)), &shape(Activation::Tanh), &mut rng, &flex);
+        assert!(HostSlotMlp::new(&tanh).is_none(), "tanh");
         let thin = SlotLayout { width: 2, ..layout };
-        let shallow = bank(
-            Some((thin, 6)),
-            &shape(Activation::Relu, 8),
-            &mut rng,
-            &flex,
-        );
+        let shallow = bank(Some((thin, 6)), &shape(Activation::Relu), &mut rng, &flex);
         assert!(
-            HostSlotMlp::new(&shallow, Backend::Flex).is_none(),
+            HostSlotMlp::new(&shallow).is_none(),
             "a depth of 2 is gemm's gevv"
         );
     }

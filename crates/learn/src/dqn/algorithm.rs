@@ -61,7 +61,7 @@ pub fn train(
         &mut rng(seed, Stream::Init, 0),
         &train_device,
     );
-    let mut target = Target::new(online.valid(), config);
+    let mut target = Target::new(online.valid());
     let mut optim = Adam::new(1e-5);
     let mut run = Run::new(config, &spec, &shape, seed, device)?;
     let mut curve = Vec::new();
@@ -79,7 +79,7 @@ pub fn train(
             online = run.update(online, &target, &mut optim, &train_device);
         }
         if run.crossed(config.target_update) {
-            target = Target::new(online.valid(), config);
+            target = Target::new(online.valid());
         }
         run.timing.update_secs += updating.elapsed().as_secs_f64();
         if run.crossed(config.steps_per_point) || run.steps >= config.total_steps {
@@ -110,8 +110,8 @@ struct Target {
 }
 
 impl Target {
-    fn new(net: SlotMlp, config: &ValidDqnConfig) -> Target {
-        let host = HostSlotMlp::new(&net, config.backend);
+    fn new(net: SlotMlp) -> Target {
+        let host = HostSlotMlp::new(&net);
         Target { net, host }
     }
 }
@@ -210,7 +210,7 @@ impl<'a> Run<'a> {
         // Under pure exploration no action needs the network.
         let q = (epsilon < 1.0).then(|| {
             let inference = Instant::now();
-            let host_net = HostSlotMlp::new(net, self.config.backend);
+            let host_net = HostSlotMlp::new(net);
             let q = q_values(net, host_net.as_ref(), &self.obs, [n, e, len], &self.device);
             self.timing.inference_secs += inference.elapsed().as_secs_f64();
             q
@@ -303,7 +303,7 @@ impl<'a> Run<'a> {
         let next_target = next(&target.net, target.host.as_ref());
         let next_online = c.double.then(|| {
             let net = online.valid();
-            next(&net, HostSlotMlp::new(&net, c.backend).as_ref())
+            next(&net, HostSlotMlp::new(&net).as_ref())
         });
         td_targets(
             TdInputs {

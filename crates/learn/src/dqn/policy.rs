@@ -7,6 +7,7 @@ use pursuit_env::{Action, Observer, Policy, Scenario, SimRng, State};
 
 use super::model::{DqnModel, QShape, q_values};
 use crate::common::folder::OtherRules;
+use crate::common::inference::HostSlotMlp;
 use crate::common::network::{SlotMlp, argmax};
 use crate::error::LearnError;
 
@@ -15,6 +16,8 @@ use crate::error::LearnError;
 #[derive(Debug, Clone)]
 pub struct DqnPolicy {
     net: SlotMlp,
+    /// The networks on the host, where they compute Burn's bits there.
+    host_net: Option<HostSlotMlp>,
     shape: QShape,
     device: Device,
     observer: Observer,
@@ -39,6 +42,7 @@ impl DqnModel {
         let observer = self.spec.observer(*scenario)?;
         Ok(DqnPolicy {
             net: self.net.clone(),
+            host_net: HostSlotMlp::new(&self.net),
             shape: self.shape.clone(),
             device: self.device(),
             obs: vec![0.0; scenario.spiders() * observer.local_len()],
@@ -61,7 +65,13 @@ impl Policy for DqnPolicy {
             self.observer
                 .write_local(state, i, &mut self.obs[i * len..(i + 1) * len]);
         }
-        let q = q_values(&self.net, None, &self.obs, [n, 1, len], &self.device);
+        let q = q_values(
+            &self.net,
+            self.host_net.as_ref(),
+            &self.obs,
+            [n, 1, len],
+            &self.device,
+        );
         let a = self.shape.actions();
         for (i, action) in actions.iter_mut().enumerate() {
             *action = Action::ALL[argmax(&q[i * a..(i + 1) * a])];

@@ -18,6 +18,7 @@ use crate::common::backend::{host, keep_freed_memory};
 use crate::common::buffer::{BufferShape, MinibatchData, RolloutBuffer};
 use crate::common::clip::clip_global_norm;
 use crate::common::curve::{BestModel, CurvePoint, EarlyStopping, EpisodeWindow, Timing, Training};
+use crate::common::inference::HostSlotMlp;
 use crate::common::seed::{Stream, rng};
 use crate::common::vec_env::{EpisodeStats, VecEnv};
 use crate::error::LearnError;
@@ -152,11 +153,20 @@ impl<'a> Run<'a> {
         let s = self.buffer.shape;
         let (n, e, k, a) = (s.spiders, s.envs, s.values, self.shape.actions());
         let mut logp_row = vec![0.0f32; a];
+        // The actors do not change while the buffer fills.
+        let host_actor = HostSlotMlp::new(&net.actor);
         for t in 0..s.horizon {
             let (actor, global) = step_slices(&mut self.buffer, t);
             self.venv.observe(actor, global);
             let inference = Instant::now();
-            let logits = forward_logits(net, self.shape, actor, [n, e, s.agent_len], &self.device);
+            let logits = forward_logits(
+                net,
+                host_actor.as_ref(),
+                self.shape,
+                actor,
+                [n, e, s.agent_len],
+                &self.device,
+            );
             let values = forward_values(net, self.shape, global, [e, s.global_len], &self.device);
             self.timing.inference_secs += inference.elapsed().as_secs_f64();
             self.buffer.values[t * e * k..(t + 1) * e * k].copy_from_slice(&values);
@@ -295,14 +305,22 @@ fn step_slices(buffer: &mut RolloutBuffer, t: usize) -> (&mut [f32], &mut [f32])
     )
 }
 
-/// Actor logits `[N · B, actions]` (agent-major) of observations `[N, B, len]`, on the host.
+/// Actor logits `[N · B, actions]` (agent-major) of observations `[N, B, len]`, on the host:
+/// computed there by `host_actor` (the actors' [`HostSlotMlp`]) where it
+/// is there, with the same bits (see [`crate::common::inference`]), through
+/// Burn otherwise.
 pub(crate) fn forward_logits(
     net: &MappoNet,
+    host_actor: Option<&HostSlotMlp>,
     shape: &NetShape,
     obs: &[f32],
     dims: [usize; 3],
     device: &Device,
 ) -> Vec<f32> {
+    if let Some(actor) = host_actor {
+        // The rows of each actor, as `MappoNet::logits` groups them.
+        return actor.forward(obs, shape.spiders * dims[1] / shape.actor.groups);
+    }
     let input = Tensor::<3>::from_data(TensorData::new(obs.to_vec(), dims), device);
     host(net.logits(shape, input))
 }

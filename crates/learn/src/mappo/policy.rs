@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::algorithm::{forward_logits, log_softmax_into, sample};
 use super::model::{MappoModel, MappoNet, NetShape};
 use crate::common::folder::OtherRules;
+use crate::common::inference::HostSlotMlp;
 use crate::common::network::argmax;
 use crate::error::LearnError;
 
@@ -41,6 +42,8 @@ impl Sampling {
 #[derive(Debug, Clone)]
 pub struct MappoPolicy {
     net: MappoNet,
+    /// The actors on the host, where they compute Burn's bits there.
+    host_actor: Option<HostSlotMlp>,
     shape: NetShape,
     device: Device,
     observer: Observer,
@@ -76,6 +79,7 @@ impl MappoModel {
         let n = scenario.spiders();
         Ok(MappoPolicy {
             net: self.net.clone(),
+            host_actor: HostSlotMlp::new(&self.net.actor),
             shape: self.shape.clone(),
             device: self.device(),
             obs: vec![0.0; n * observer.agent_len()],
@@ -117,7 +121,14 @@ impl Policy for MappoPolicy {
                 &mut self.obs[i * len..(i + 1) * len],
             );
         }
-        let logits = forward_logits(&self.net, &self.shape, &self.obs, [n, 1, len], &self.device);
+        let logits = forward_logits(
+            &self.net,
+            self.host_actor.as_ref(),
+            &self.shape,
+            &self.obs,
+            [n, 1, len],
+            &self.device,
+        );
         let a = self.shape.actions();
         for (i, action) in actions.iter_mut().enumerate() {
             let row = &logits[i * a..(i + 1) * a];
