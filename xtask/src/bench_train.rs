@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use pursuit_env::Scenario;
-use pursuit_experiments::{Learner, LearnerConfig, TrainSpec, train_cell};
+use pursuit_experiments::{Learner, LearnerConfig, TrainSpec, thread_cpu_seconds, train_cell};
 use pursuit_learn::Backend;
 use pursuit_learn::dqn::DqnConfig;
 use pursuit_learn::mappo::MappoConfig;
@@ -29,14 +29,6 @@ pub struct BenchTrainArgs {
     /// Environment steps per backend (the default hyper-parameters otherwise).
     #[arg(long, default_value_t = 102_400)]
     steps: u64,
-}
-
-/// This thread's CPU time in seconds (Linux's `/proc/thread-self/schedstat`),
-/// steadier than wall time on a shared machine.
-fn cpu_seconds() -> Option<f64> {
-    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
-    Some(ns * 1e-9)
 }
 
 /// Checks every flag: the cell and the steps, rounded up to whole
@@ -114,10 +106,10 @@ pub fn run(args: &BenchTrainArgs) -> Result<()> {
             seed: 1,
         };
         let _ = std::fs::remove_dir_all(&dir);
-        let (wall, cpu) = (Instant::now(), cpu_seconds());
+        let (wall, cpu) = (Instant::now(), thread_cpu_seconds());
         let trained = train_cell(&dir, &spec, &mut |_| {})?;
         let wall = wall.elapsed().as_secs_f64();
-        let cpu = cpu.and_then(|start| Some(cpu_seconds()? - start));
+        let cpu = cpu.and_then(|start| Some(thread_cpu_seconds()? - start));
         let last = trained.curve.last().context("no update was made")?;
         let t = last.timing;
         let per_cpu = cpu.map(|c| last.steps as f64 / c);
