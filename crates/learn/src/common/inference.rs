@@ -204,7 +204,8 @@ impl Chain {
         }
     }
 
-    /// The chain of one output over `terms` of `(x, w)`, in order.
+    /// The chain's first step, from its first term `(x, w)`; every later
+    /// term is `acc = fma(x, w, acc)` either way.
     #[inline(always)]
     fn first(self, x: f32, w: f32) -> f32 {
         match self {

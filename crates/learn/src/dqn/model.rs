@@ -123,7 +123,7 @@ impl DqnModel {
 }
 
 /// Action values `[G, R, actions]` (flattened) of observations `[G, R, len]`,
-/// on the host: computed there by `host_net` where it serves them (the same
+/// on the host: computed there by `host_net` where there is one (the same
 /// bits; see [`crate::common::inference`]), through Burn otherwise.
 pub(crate) fn q_values(
     net: &SlotMlp,
