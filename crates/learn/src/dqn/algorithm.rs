@@ -14,12 +14,12 @@ use rand::Rng;
 
 use super::hyperparams::ValidDqnConfig;
 use super::loss::{TdInputs, huber, td_targets};
-use super::model::{DqnModel, ModelSpec, QShape, q_values};
+use super::model::{DqnModel, ModelSpec, QShape};
 use crate::common::adam::Adam;
 use crate::common::backend::keep_freed_memory;
 use crate::common::clip::clip_global_norm;
 use crate::common::curve::{BestModel, CurvePoint, EarlyStopping, EpisodeWindow, Timing, Training};
-use crate::common::inference::HostSlotMlp;
+use crate::common::inference::{HostSlotMlp, forward_either};
 use crate::common::network::{SlotMlp, argmax};
 use crate::common::replay::{ReplayBatch, ReplayBuffer, ReplayShape, StepBatch};
 use crate::common::seed::{Stream, rng};
@@ -211,7 +211,7 @@ impl<'a> Run<'a> {
         let q = (epsilon < 1.0).then(|| {
             let inference = Instant::now();
             let host_net = HostSlotMlp::new(net);
-            let q = q_values(net, host_net.as_ref(), &self.obs, [n, e, len], &self.device);
+            let q = forward_either(net, host_net.as_ref(), &self.obs, [n, e, len], &self.device);
             self.timing.inference_secs += inference.elapsed().as_secs_f64();
             q
         });
@@ -298,7 +298,7 @@ impl<'a> Run<'a> {
         self.replay.sample(b, &mut self.replay_rng, &mut self.batch);
         let dims = [n, b, len];
         let next = |net: &SlotMlp, host_net: Option<&HostSlotMlp>| {
-            q_values(net, host_net, &self.batch.next_obs, dims, &self.device)
+            forward_either(net, host_net, &self.batch.next_obs, dims, &self.device)
         };
         let next_target = next(&target.net, target.host.as_ref());
         let next_online = c.double.then(|| {

@@ -8,7 +8,6 @@ use burn::tensor::Device;
 
 use super::hyperparams::DqnConfig;
 use crate::common::folder;
-use crate::common::inference::{HostSlotMlp, forward_either};
 use crate::common::network::{BankShape, SlotEncoder, SlotLayout, SlotMlp};
 use crate::error::LearnError;
 
@@ -120,19 +119,6 @@ impl DqnModel {
     pub fn device(&self) -> Device {
         self.net.mlp.layers[0].weight.val().device()
     }
-}
-
-/// Action values `[G, R, actions]` (flattened) of observations `[G, R, len]`,
-/// on the host: computed there by `host_net` where there is one (the same
-/// bits; see [`crate::common::inference`]), through Burn otherwise.
-pub(crate) fn q_values(
-    net: &SlotMlp,
-    host_net: Option<&HostSlotMlp>,
-    obs: &[f32],
-    dims: [usize; 3],
-    device: &Device,
-) -> Vec<f32> {
-    forward_either(net, host_net, obs, dims, device)
 }
 
 fn load_with(dir: &Path, spec: ModelSpec, device: &Device) -> Result<DqnModel, LearnError> {

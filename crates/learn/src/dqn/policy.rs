@@ -5,9 +5,9 @@
 use burn::tensor::Device;
 use pursuit_env::{Action, Observer, Policy, Scenario, SimRng, State};
 
-use super::model::{DqnModel, QShape, q_values};
+use super::model::{DqnModel, QShape};
 use crate::common::folder::OtherRules;
-use crate::common::inference::HostSlotMlp;
+use crate::common::inference::{HostSlotMlp, forward_either};
 use crate::common::network::{SlotMlp, argmax};
 use crate::error::LearnError;
 
@@ -65,7 +65,7 @@ impl Policy for DqnPolicy {
             self.observer
                 .write_local(state, i, &mut self.obs[i * len..(i + 1) * len]);
         }
-        let q = q_values(
+        let q = forward_either(
             &self.net,
             self.host_net.as_ref(),
             &self.obs,
