@@ -40,33 +40,35 @@ use super::backend::{Backend, host};
 use super::network::{Activation, SlotLayout, SlotMlp};
 
 /// The deepest product computed on the host: `gemm`'s smallest depth block.
-const MAX_DEPTH: usize = 512;
+pub(super) const MAX_DEPTH: usize = 512;
 
 /// A copy of a [`SlotMlp`]'s weights on the host; see the module documentation.
 #[derive(Clone, Debug)]
 pub(crate) struct HostSlotMlp {
-    groups: usize,
-    encoder: Option<HostEncoder>,
-    layers: Vec<HostLayer>,
+    pub(super) groups: usize,
+    pub(super) encoder: Option<HostEncoder>,
+    pub(super) layers: Vec<HostLayer>,
 }
 
 /// The slot encoder's weight `[G, width, hidden]` and layout.
 #[derive(Clone, Debug)]
-struct HostEncoder {
-    layout: SlotLayout,
-    hidden: usize,
-    weight: Vec<f32>,
+pub(super) struct HostEncoder {
+    pub(super) layout: SlotLayout,
+    pub(super) hidden: usize,
+    pub(super) weight: Vec<f32>,
 }
 
-/// One layer of the bank: weight `[G, input, stride]` (each row padded with
-/// zeros from `output` to `stride`, the next multiple of [`PAD`]), bias
-/// `[G, output]`.
+/// One layer of the bank: weight `[G, input, output]`, the same in
+/// [`dense`]'s panels (each row padded with zeros from `output` to
+/// `stride`, the next multiple of [`PAD`]), bias `[G, output]`.
 #[derive(Clone, Debug)]
-struct HostLayer {
-    input: usize,
-    output: usize,
-    weight: Vec<f32>,
-    bias: Vec<f32>,
+pub(super) struct HostLayer {
+    pub(super) input: usize,
+    pub(super) output: usize,
+    pub(super) weight: Vec<f32>,
+    /// `weight` in [`dense`]'s panel order ([`panels`]).
+    pub(super) panels: Vec<f32>,
+    pub(super) bias: Vec<f32>,
 }
 
 impl HostSlotMlp {
@@ -109,10 +111,12 @@ impl HostSlotMlp {
                 return None;
             }
             groups = g;
+            let weight = host(layer.weight.val());
             layers.push(HostLayer {
                 input,
                 output,
-                weight: padded(&host(layer.weight.val()), g * input, output),
+                panels: panels(&weight, g, input, output, |k, j| k * output + j),
+                weight,
                 bias: host(layer.bias.val()),
             });
         }
@@ -140,8 +144,8 @@ impl HostSlotMlp {
                 dense(
                     &x[group * rows * layer.input..(group + 1) * rows * layer.input],
                     layer.input,
-                    &layer.weight[group * layer.input * stride..][..layer.input * stride],
-                    &layer.bias[group * layer.output..(group + 1) * layer.output],
+                    &layer.panels[group * layer.input * stride..][..layer.input * stride],
+                    Bias::Add(&layer.bias[group * layer.output..(group + 1) * layer.output]),
                     i < last,
                     Chain::of(rows),
                     &mut y[group * rows * layer.output..(group + 1) * rows * layer.output],
@@ -156,7 +160,7 @@ impl HostSlotMlp {
 impl HostEncoder {
     /// `[G, rows, observation] → [G, rows, head + hidden + tail]`, as
     /// [`SlotEncoder::forward`](super::network::SlotEncoder::forward).
-    fn forward(&self, obs: &[f32], groups: usize, rows: usize) -> Vec<f32> {
+    pub(super) fn forward(&self, obs: &[f32], groups: usize, rows: usize) -> Vec<f32> {
         let l = self.layout;
         let (len, h) = (l.len(), self.hidden);
         let width = l.head + h + l.tail;
@@ -185,7 +189,7 @@ impl HostEncoder {
 
 /// How `gemm` starts an output's chain of fused multiply-adds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Chain {
+pub(super) enum Chain {
     /// From zero: `acc = fma(x₀, w₀, 0)`, then `fma(xₖ, wₖ, acc)` (its
     /// matrix kernel).
     FromZero,
@@ -196,7 +200,7 @@ enum Chain {
 
 impl Chain {
     /// The chain of a product with `rows` rows.
-    fn of(rows: usize) -> Chain {
+    pub(super) fn of(rows: usize) -> Chain {
         if rows == 1 {
             Chain::FromProduct
         } else {
@@ -207,7 +211,7 @@ impl Chain {
     /// The chain's first step, from its first term `(x, w)`; every later
     /// term is `acc = fma(x, w, acc)` either way.
     #[inline(always)]
-    fn first(self, x: f32, w: f32) -> f32 {
+    pub(super) fn first(self, x: f32, w: f32) -> f32 {
         match self {
             Chain::FromZero => x.mul_add(w, 0.0),
             Chain::FromProduct => x * w,
@@ -217,7 +221,7 @@ impl Chain {
 
 /// `rows` rows of `columns` values, each padded with zeros to the next
 /// multiple of [`PAD`].
-fn padded(matrix: &[f32], rows: usize, columns: usize) -> Vec<f32> {
+pub(super) fn padded(matrix: &[f32], rows: usize, columns: usize) -> Vec<f32> {
     let stride = columns.next_multiple_of(PAD);
     let mut out = vec![0.0; rows * stride];
     for (to, from) in out
@@ -229,8 +233,37 @@ fn padded(matrix: &[f32], rows: usize, columns: usize) -> Vec<f32> {
     out
 }
 
+/// A weight `[input, output]` (per group, `groups` of them, entry `(k, j)`
+/// of a group at `at(k, j)` within its `weight.len() / groups` values) in
+/// [`dense`]'s panel order: the columns padded with zeros to `stride`, the
+/// next multiple of [`PAD`], and for each block of columns ([`COLUMNS`]
+/// wide, the last [`PAD`] where `stride` leaves that) its `input` rows one
+/// after another, so that the kernel reads one contiguous run per block.
+/// Block `j0` starts at `j0 · input` in a group's `input · stride` values.
+pub(super) fn panels(
+    weight: &[f32],
+    groups: usize,
+    input: usize,
+    output: usize,
+    at: impl Fn(usize, usize) -> usize,
+) -> Vec<f32> {
+    let stride = output.next_multiple_of(PAD);
+    let mut out = Vec::with_capacity(groups * input * stride);
+    for w in weight.chunks_exact(weight.len() / groups) {
+        let mut j0 = 0;
+        while j0 < stride {
+            let c = if stride - j0 >= COLUMNS { COLUMNS } else { PAD };
+            for k in 0..input {
+                out.extend((j0..j0 + c).map(|j| if j < output { w[at(k, j)] } else { 0.0 }));
+            }
+            j0 += c;
+        }
+    }
+    out
+}
+
 /// Whether `gemm` and macerator run their FMA kernels here (`x86_64 V3`).
-fn fma_kernels() -> bool {
+pub(super) fn fma_kernels() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
@@ -243,7 +276,7 @@ fn fma_kernels() -> bool {
 
 /// burn-flex's ReLU: NaN and positive values pass, everything else is `+0`.
 #[inline(always)]
-fn relu(x: f32) -> f32 {
+pub(super) fn relu(x: f32) -> f32 {
     if x.is_nan() || x > 0.0 { x } else { 0.0 }
 }
 
@@ -253,24 +286,42 @@ const COLUMNS: usize = 16;
 const ROWS: usize = 4;
 /// A layer's weight rows are padded with zero columns to a multiple of this
 /// (one AVX register), so that every block of columns is a full one.
-const PAD: usize = 8;
+pub(super) const PAD: usize = 8;
+
+/// What [`dense`] adds to each output's chain before the activation.
+#[derive(Clone, Copy, Debug)]
+pub(super) enum Bias<'a> {
+    /// One rounded addition of `b[j]` to output column `j` (a layer).
+    Add(&'a [f32]),
+    /// Nothing: the chain as it is (a bare product of `columns` outputs).
+    None { columns: usize },
+}
+
+impl Bias<'_> {
+    fn columns(self) -> usize {
+        match self {
+            Bias::Add(b) => b.len(),
+            Bias::None { columns } => columns,
+        }
+    }
+}
 
 /// `y = x · w + b` over the rows of `x` (`input` wide; `w` is `[input,
-/// stride]`, zero-padded beyond `b.len()` columns), then ReLU if `activate`:
+/// stride]`, zero-padded beyond the bias's columns), then ReLU if `activate`:
 /// each output one FMA chain from zero over the depth, then one rounded
 /// addition of the bias (see the module documentation). Blocks of up to
 /// [`ROWS`] × [`COLUMNS`] outputs stay in registers over the whole depth.
 #[multiversion::multiversion(targets("x86_64+avx2+fma"))]
-fn dense(
+pub(super) fn dense<'a>(
     x: &[f32],
     input: usize,
     w: &[f32],
-    b: &[f32],
+    b: Bias<'a>,
     activate: bool,
     chain: Chain,
     y: &mut [f32],
 ) {
-    let (output, stride) = (b.len(), w.len() / input);
+    let (output, stride) = (b.columns(), w.len() / input);
     let rows = x.len() / input;
     let mut r0 = 0;
     while r0 < rows {
@@ -294,20 +345,20 @@ fn dense_rows<const R: usize>(
     r0: usize,
     w: &[f32],
     stride: usize,
-    b: &[f32],
+    b: Bias<'_>,
     activate: bool,
     chain: Chain,
     y: &mut [f32],
 ) {
-    let output = b.len();
+    let output = b.columns();
     let mut j0 = 0;
     while j0 < output {
         if stride - j0 >= COLUMNS {
-            let acc = block::<R, COLUMNS>(x, input, r0, w, stride, j0, chain);
+            let acc = block::<R, COLUMNS>(x, input, r0, w, j0, chain);
             store(&acc, r0, j0, b, activate, y);
             j0 += COLUMNS;
         } else {
-            let acc = block::<R, PAD>(x, input, r0, w, stride, j0, chain);
+            let acc = block::<R, PAD>(x, input, r0, w, j0, chain);
             store(&acc, r0, j0, b, activate, y);
             j0 += PAD;
         }
@@ -321,21 +372,22 @@ fn block<const R: usize, const C: usize>(
     input: usize,
     r0: usize,
     w: &[f32],
-    stride: usize,
     j0: usize,
     chain: Chain,
 ) -> [[f32; C]; R] {
     let rows: [&[f32]; R] = std::array::from_fn(|r| &x[(r0 + r) * input..][..input]);
+    // The block's panel: `input` rows of `C` weights, one after another.
+    let panel = w[j0 * input..][..input * C].as_chunks::<C>().0;
+    assert!(panel.len() == input && input > 0, "a full panel");
     let mut acc = [[0.0f32; C]; R];
-    let w0: &[f32; C] = w[j0..][..C].try_into().expect("a padded row");
     for (acc, row) in acc.iter_mut().zip(&rows) {
         let a = row[0];
-        for (acc, &wv) in acc.iter_mut().zip(w0) {
+        for (acc, &wv) in acc.iter_mut().zip(&panel[0]) {
             *acc = chain.first(a, wv);
         }
     }
     for k in 1..input {
-        let wk: &[f32; C] = w[k * stride + j0..][..C].try_into().expect("a padded row");
+        let wk = &panel[k];
         for (acc, row) in acc.iter_mut().zip(&rows) {
             let a = row[k];
             for (acc, &wv) in acc.iter_mut().zip(wk) {
@@ -353,17 +405,26 @@ fn store<const R: usize, const C: usize>(
     acc: &[[f32; C]; R],
     r0: usize,
     j0: usize,
-    b: &[f32],
+    b: Bias<'_>,
     activate: bool,
     y: &mut [f32],
 ) {
-    let output = b.len();
+    let output = b.columns();
     let n = (output - j0).min(C);
     for (r, acc) in acc.iter().enumerate() {
         let yr = &mut y[(r0 + r) * output + j0..][..n];
-        for ((y, &v), &bias) in yr.iter_mut().zip(acc).zip(&b[j0..j0 + n]) {
-            let v = v + bias;
-            *y = if activate { relu(v) } else { v };
+        match b {
+            Bias::Add(b) => {
+                for ((y, &v), &bias) in yr.iter_mut().zip(acc).zip(&b[j0..j0 + n]) {
+                    let v = v + bias;
+                    *y = if activate { relu(v) } else { v };
+                }
+            }
+            Bias::None { .. } => {
+                for (y, &v) in yr.iter_mut().zip(acc) {
+                    *y = if activate { relu(v) } else { v };
+                }
+            }
         }
     }
 }

@@ -10,6 +10,7 @@ pub mod clip;
 pub mod curve;
 pub mod folder;
 pub mod gae;
+pub(crate) mod gradient;
 pub(crate) mod inference;
 pub mod network;
 pub mod obs;

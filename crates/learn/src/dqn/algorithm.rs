@@ -19,6 +19,7 @@ use crate::common::adam::Adam;
 use crate::common::backend::keep_freed_memory;
 use crate::common::clip::clip_global_norm;
 use crate::common::curve::{BestModel, CurvePoint, EarlyStopping, EpisodeWindow, Timing, Training};
+use crate::common::gradient::Taped;
 use crate::common::inference::{HostSlotMlp, forward_either};
 use crate::common::network::{SlotMlp, argmax};
 use crate::common::replay::{ReplayBatch, ReplayBuffer, ReplayShape, StepBatch};
@@ -301,10 +302,9 @@ impl<'a> Run<'a> {
             forward_either(net, host_net, &self.batch.next_obs, dims, &self.device)
         };
         let next_target = next(&target.net, target.host.as_ref());
-        let next_online = c.double.then(|| {
-            let net = online.valid();
-            next(&net, HostSlotMlp::new(&net).as_ref())
-        });
+        let online_valid = online.valid();
+        let online_host = HostSlotMlp::new(&online_valid);
+        let next_online = c.double.then(|| next(&online_valid, online_host.as_ref()));
         td_targets(
             TdInputs {
                 rewards: &self.batch.rewards,
@@ -316,19 +316,38 @@ impl<'a> Run<'a> {
             },
             &mut self.targets,
         );
-        let obs = Tensor::<3>::from_data(TensorData::new(self.batch.obs.clone(), dims), device);
-        let actions = Tensor::<3, Int>::from_data(
-            TensorData::new(self.batch.actions.clone(), [n, b, 1]),
-            device,
-        );
         let targets =
             Tensor::<1>::from_data(TensorData::new(self.targets.clone(), [n * b]), device);
-        let predicted = online.forward(obs).gather(2, actions).reshape([n * b]);
-        let loss = huber(predicted, targets, c.huber_delta);
-        self.losses.push(loss.clone().detach());
         // Each spider's network gets the gradient of its own mean loss, as
         // an independent learner would, not a 1/N share of the bank's mean.
-        let mut grads = GradientsParams::from_grads(loss.mul_scalar(n as f32).backward(), &online);
+        // The network's gradient on the host where it is Burn's bits
+        // (`common::gradient`): Burn differentiates the loss down to a leaf
+        // holding the action values.
+        let taped = online_host
+            .filter(|host| host.trains(b))
+            .map(|host| Taped::with(host, &self.batch.obs, b, [n * b, a], device));
+        let values = match &taped {
+            Some(taped) => taped.leaf.clone(),
+            None => {
+                let obs =
+                    Tensor::<3>::from_data(TensorData::new(self.batch.obs.clone(), dims), device);
+                online.forward(obs).reshape([n * b, a])
+            }
+        };
+        let actions = Tensor::<2, Int>::from_data(
+            TensorData::new(self.batch.actions.clone(), [n * b, 1]),
+            device,
+        );
+        let predicted = values.gather(1, actions).reshape([n * b]);
+        let loss = huber(predicted, targets, c.huber_delta);
+        self.losses.push(loss.clone().detach());
+        let backward = loss.mul_scalar(n as f32).backward();
+        let mut grads = match taped {
+            Some(taped) => taped
+                .backward(&backward, &self.batch.obs)
+                .into_params(&online, &self.device),
+            None => GradientsParams::from_grads(backward, &online),
+        };
         clip_global_norm(&online, &mut grads, c.max_grad_norm);
         self.updates += 1;
         optim.step(c.learning_rate, online, grads)

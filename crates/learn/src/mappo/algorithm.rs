@@ -11,14 +11,16 @@ use pursuit_env::{Action, Scenario, SimRng, Status};
 use rand::Rng;
 
 use super::hyperparams::{Credit, ValidMappoConfig};
-use super::loss::{LossWeights, losses};
+use super::loss::{LossWeights, losses_of};
 use super::model::{MappoModel, MappoNet, ModelSpec, NetShape};
 use crate::common::adam::Adam;
 use crate::common::backend::{host, keep_freed_memory};
 use crate::common::buffer::{BufferShape, MinibatchData, RolloutBuffer};
 use crate::common::clip::clip_global_norm;
 use crate::common::curve::{BestModel, CurvePoint, EarlyStopping, EpisodeWindow, Timing, Training};
+use crate::common::gradient::Taped;
 use crate::common::inference::HostSlotMlp;
+use crate::common::network::SlotMlp;
 use crate::common::seed::{Stream, rng};
 use crate::common::vec_env::{EpisodeStats, VecEnv};
 use crate::error::LearnError;
@@ -255,7 +257,37 @@ impl<'a> Run<'a> {
             for chunk in self.indices.chunks(c.minibatch) {
                 self.buffer.gather(chunk, &mut self.minibatch);
                 let batch = self.minibatch.to_tensors(device);
-                let terms = losses(&net, self.shape, batch, weights);
+                // Each network's gradient on the host where it is Burn's
+                // bits (`common::gradient`): Burn differentiates the loss
+                // down to leaves holding the logits and the values.
+                let actor_rows = chunk.len() * self.shape.spiders / self.shape.actor.groups;
+                let actor = Taped::new(
+                    &net.actor,
+                    &self.minibatch.actor_obs,
+                    actor_rows,
+                    [chunk.len() * self.shape.spiders, self.shape.actions()],
+                    device,
+                );
+                let critic_net = SlotMlp {
+                    slots: None,
+                    mlp: net.critic.clone(),
+                };
+                let critic = Taped::new(
+                    &critic_net,
+                    &self.minibatch.global,
+                    chunk.len(),
+                    [chunk.len(), self.shape.values()],
+                    device,
+                );
+                let logits = match &actor {
+                    Some(taped) => taped.leaf.clone(),
+                    None => net.logits(self.shape, batch.actor_obs.clone()),
+                };
+                let values = match &critic {
+                    Some(taped) => taped.leaf.clone(),
+                    None => net.values(self.shape, batch.global.clone()),
+                };
+                let terms = losses_of(logits, values, batch, weights);
                 if epoch + 1 == c.epochs {
                     last_epoch.push(Tensor::cat(
                         vec![
@@ -266,7 +298,18 @@ impl<'a> Run<'a> {
                         0,
                     ));
                 }
-                let mut grads = GradientsParams::from_grads(terms.total.backward(), &net);
+                let backward = terms.total.backward();
+                let (actor, critic) = (
+                    actor.map(|taped| taped.backward(&backward, &self.minibatch.actor_obs)),
+                    critic.map(|taped| taped.backward(&backward, &self.minibatch.global)),
+                );
+                let mut grads = GradientsParams::from_grads(backward, &net);
+                if let Some(host_grads) = actor {
+                    host_grads.register(&net.actor, &self.device, &mut grads);
+                }
+                if let Some(host_grads) = critic {
+                    host_grads.register(&critic_net, &self.device, &mut grads);
+                }
                 clip_global_norm(&net.actor, &mut grads, c.max_grad_norm);
                 clip_global_norm(&net.critic, &mut grads, c.max_grad_norm);
                 net = optim.step(c.learning_rate, net, grads);

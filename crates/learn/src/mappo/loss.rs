@@ -81,11 +81,18 @@ pub fn log_probs(logits: Tensor<2>, actions: Tensor<2, Int>) -> (Tensor<1>, Tens
 
 /// Every loss term of `batch` under `net`.
 pub fn losses(net: &MappoNet, shape: &NetShape, batch: Minibatch, w: LossWeights) -> Losses {
-    let logits = net.logits(shape, batch.actor_obs);
+    let logits = net.logits(shape, batch.actor_obs.clone());
+    let values = net.values(shape, batch.global.clone());
+    losses_of(logits, values, batch, w)
+}
+
+/// Every loss term of `batch` given the actors' `logits` `[R, actions]`
+/// and the critic's `values` `[B, values]` for it (computed by
+/// [`MappoNet::logits`] and [`MappoNet::values`], or elsewhere).
+pub fn losses_of(logits: Tensor<2>, values: Tensor<2>, batch: Minibatch, w: LossWeights) -> Losses {
     let (logp, logp_all) = log_probs(logits, batch.actions);
     let policy = clipped_surrogate(logp, batch.old_logp, batch.advantages, w.clip);
     let entropy = entropy(logp_all);
-    let values = net.values(shape, batch.global);
     let value = (values - batch.returns).square().mean();
     let total = policy.clone() + value.clone().mul_scalar(w.value_coef)
         - entropy.clone().mul_scalar(w.entropy_coef);
