@@ -1,6 +1,6 @@
 """Random-action environment steps per second from Python, side by side:
-``pursuit.parallel_env`` (one world), ``pursuit.VecEnv`` with 1, 64 and 1,024
-worlds (one thread, and all cores for the largest), and PettingZoo's SISL
+``pursuit.parallel_env`` (one world), ``pursuit.VecEnv`` with 1, 64, 256 and
+1,024 worlds (one thread, and all cores for the largest), and PettingZoo's SISL
 ``pursuit`` at its defaults and at this benchmark's size when it is
 installed (``pip install "pettingzoo[sisl]"`` in a bench environment, not in
 CI).
@@ -112,7 +112,7 @@ def main() -> None:
     rows = []
     kwargs = dict(spiders=SPIDERS, flies=FLIES)
     rows.append(("pursuit.parallel_env 4x10 (one world)", parallel_rate(lambda: pursuit.parallel_env(**kwargs), s, r)))
-    for n in (1, 64, 1024):
+    for n in (1, 64, 256, 1024):
         rows.append((f"pursuit.VecEnv {n} worlds, 1 thread", vec_rate(n, 1, s, r)))
     cores = os.cpu_count() or 1
     if cores > 1:
