@@ -109,21 +109,8 @@ impl HostSlotMlp {
             None => obs.to_vec(),
         };
         let last = self.layers.len() - 1;
-        for (i, layer) in self.layers.iter().enumerate() {
-            assert_eq!(x.len(), g * rows * layer.input, "a layer's input");
-            let mut z = vec![0.0; g * rows * layer.output];
-            let stride = layer.output.next_multiple_of(PAD);
-            for group in 0..g {
-                dense(
-                    &x[group * rows * layer.input..(group + 1) * rows * layer.input],
-                    layer.input,
-                    &layer.panels[group * layer.input * stride..][..layer.input * stride],
-                    Bias::Add(&layer.bias[group * layer.output..(group + 1) * layer.output]),
-                    false,
-                    Chain::of(rows),
-                    &mut z[group * rows * layer.output..(group + 1) * rows * layer.output],
-                );
-            }
+        for i in 0..self.layers.len() {
+            let z = self.layer(i, &x, rows, false);
             tape.inputs.push(std::mem::take(&mut x));
             if i < last {
                 x = z.iter().map(|&v| relu(v)).collect();
@@ -226,15 +213,15 @@ impl HostSlotMlp {
             );
             let mut dw = vec![0.0; g * l.width * h];
             for group in 0..g {
-                encoder_gradient(
-                    &obs[group * rows * len..(group + 1) * rows * len],
-                    l,
-                    &e.weight[group * l.width * h..(group + 1) * l.width * h],
-                    &pooled[group * rows * h..(group + 1) * rows * h],
+                EncoderGradient {
+                    obs: &obs[group * rows * len..(group + 1) * rows * len],
+                    layout: l,
+                    weight: &e.weight[group * l.width * h..(group + 1) * l.width * h],
+                    pooled: &pooled[group * rows * h..(group + 1) * rows * h],
                     chain,
                     block,
-                    &mut dw[group * l.width * h..(group + 1) * l.width * h],
-                );
+                }
+                .write(&mut dw[group * l.width * h..(group + 1) * l.width * h]);
             }
             dw
         });
@@ -287,130 +274,132 @@ const MAX_WIDTH: usize = 8;
 /// again, as the forward pass computed them (`chain`), instead of kept:
 /// they are ten times the pooled output, and a pass over them costs more
 /// than their four-term chains.
-#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
-#[allow(clippy::too_many_arguments)]
-fn encoder_gradient(
-    obs: &[f32],
+#[derive(Clone, Copy)]
+struct EncoderGradient<'a> {
+    /// The group's observations `[rows, len]`.
+    obs: &'a [f32],
     layout: SlotLayout,
-    weight: &[f32],
-    pooled: &[f32],
+    /// The group's encoder weight `[width, hidden]`.
+    weight: &'a [f32],
+    /// The gradient of the pooled slots `[rows, hidden]`.
+    pooled: &'a [f32],
     chain: Chain,
     block: usize,
-    out: &mut [f32],
-) {
-    match layout.width {
-        3 => encoder_columns::<3>(obs, layout, weight, pooled, chain, block, out),
-        4 => encoder_columns::<4>(obs, layout, weight, pooled, chain, block, out),
-        5 => encoder_columns::<5>(obs, layout, weight, pooled, chain, block, out),
-        6 => encoder_columns::<6>(obs, layout, weight, pooled, chain, block, out),
-        7 => encoder_columns::<7>(obs, layout, weight, pooled, chain, block, out),
-        8 => encoder_columns::<8>(obs, layout, weight, pooled, chain, block, out),
+}
+
+impl EncoderGradient<'_> {
+    /// The gradient into `out` `[width, hidden]`.
+    fn write(self, out: &mut [f32]) {
+        gradient_of(self, out);
+    }
+
+    /// [`EncoderGradient::write`] for slots of `W` entries: [`COLUMNS`]
+    /// outputs at a time, then [`PAD`], then one.
+    #[inline(always)]
+    fn columns<const W: usize>(self, out: &mut [f32]) {
+        let hidden = self.weight.len() / W;
+        let mut j0 = 0;
+        while j0 < hidden {
+            j0 += match hidden - j0 {
+                left if left >= COLUMNS => self.store(self.block::<W, COLUMNS>(j0), j0, out),
+                left if left >= PAD => self.store(self.block::<W, PAD>(j0), j0, out),
+                _ => self.store(self.block::<W, 1>(j0), j0, out),
+            };
+        }
+    }
+
+    /// Stores the columns `[j0, j0 + C)` of every row of `out`; returns `C`.
+    #[inline(always)]
+    fn store<const W: usize, const C: usize>(
+        self,
+        sums: [[f32; C]; W],
+        j0: usize,
+        out: &mut [f32],
+    ) -> usize {
+        let hidden = out.len() / W;
+        for (k, sums) in sums.iter().enumerate() {
+            out[k * hidden + j0..][..C].copy_from_slice(sums);
+        }
+        C
+    }
+
+    /// The columns `[j0, j0 + C)`: one chain per output over every slot,
+    /// from zero in each depth block, the blocks added in order.
+    #[inline(always)]
+    fn block<const W: usize, const C: usize>(self, j0: usize) -> [[f32; C]; W] {
+        let (layout, len) = (self.layout, self.layout.len());
+        let hidden = self.weight.len() / W;
+        let w: [&[f32; C]; W] = std::array::from_fn(|k| {
+            self.weight[k * hidden + j0..][..C]
+                .try_into()
+                .expect("a full block")
+        });
+        let mut total = [[0.0f32; C]; W];
+        let mut acc = [[0.0f32; C]; W];
+        let (mut depth, mut first) = (0, true);
+        let mut flush = |acc: &mut [[f32; C]; W], total: &mut [[f32; C]; W]| {
+            if first {
+                *total = *acc;
+                first = false;
+            } else {
+                for (total, acc) in total.iter_mut().zip(acc.iter()) {
+                    for (t, &a) in total.iter_mut().zip(acc) {
+                        *t += a;
+                    }
+                }
+            }
+            *acc = [[0.0; C]; W];
+        };
+        let rows = self
+            .obs
+            .chunks_exact(len)
+            .zip(self.pooled.chunks_exact(hidden));
+        for (row, dp) in rows {
+            let dp: &[f32; C] = dp[j0..][..C].try_into().expect("a full block");
+            let slots = &row[layout.head..layout.head + layout.slots * W];
+            for slot in slots.as_chunks::<W>().0 {
+                if depth > 0 && depth % self.block == 0 {
+                    flush(&mut acc, &mut total);
+                }
+                let mut z = [0.0f32; C];
+                for (z, &wv) in z.iter_mut().zip(w[0]) {
+                    *z = self.chain.first(slot[0], wv);
+                }
+                for k in 1..W {
+                    for (z, &wv) in z.iter_mut().zip(w[k]) {
+                        *z = slot[k].mul_add(wv, *z);
+                    }
+                }
+                let mut dz = [0.0f32; C];
+                for ((dz, &z), &d) in dz.iter_mut().zip(&z).zip(dp) {
+                    *dz = relu_backward(z, 0.0 + d);
+                }
+                for (acc, &a) in acc.iter_mut().zip(slot) {
+                    for (acc, &d) in acc.iter_mut().zip(&dz) {
+                        *acc = a.mul_add(d, *acc);
+                    }
+                }
+                depth += 1;
+            }
+        }
+        flush(&mut acc, &mut total);
+        total
+    }
+}
+
+/// [`EncoderGradient::write`], compiled for AVX2 and FMA as well (the
+/// same bits: every step is a fused multiply-add or an addition).
+#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
+fn gradient_of<'a>(pass: EncoderGradient<'a>, out: &mut [f32]) {
+    match pass.layout.width {
+        3 => pass.columns::<3>(out),
+        4 => pass.columns::<4>(out),
+        5 => pass.columns::<5>(out),
+        6 => pass.columns::<6>(out),
+        7 => pass.columns::<7>(out),
+        8 => pass.columns::<8>(out),
         width => unreachable!("a slot of {width} entries is refused by `trains`"),
     }
-}
-
-/// [`encoder_gradient`] for slots of `W` entries, [`COLUMNS`] outputs at a
-/// time, then [`PAD`], then one.
-#[inline(always)]
-fn encoder_columns<const W: usize>(
-    obs: &[f32],
-    layout: SlotLayout,
-    weight: &[f32],
-    pooled: &[f32],
-    chain: Chain,
-    block: usize,
-    out: &mut [f32],
-) {
-    let hidden = weight.len() / W;
-    let mut j0 = 0;
-    while j0 < hidden {
-        let left = hidden - j0;
-        let width = if left >= COLUMNS {
-            let sums = encoder_block::<W, COLUMNS>(obs, layout, weight, pooled, chain, block, j0);
-            for (k, sums) in sums.iter().enumerate() {
-                out[k * hidden + j0..][..COLUMNS].copy_from_slice(sums);
-            }
-            COLUMNS
-        } else if left >= PAD {
-            let sums = encoder_block::<W, PAD>(obs, layout, weight, pooled, chain, block, j0);
-            for (k, sums) in sums.iter().enumerate() {
-                out[k * hidden + j0..][..PAD].copy_from_slice(sums);
-            }
-            PAD
-        } else {
-            let sums = encoder_block::<W, 1>(obs, layout, weight, pooled, chain, block, j0);
-            for (k, sums) in sums.iter().enumerate() {
-                out[k * hidden + j0] = sums[0];
-            }
-            1
-        };
-        j0 += width;
-    }
-}
-
-/// Columns `[j0, j0 + C)` of [`encoder_gradient`].
-#[inline(always)]
-fn encoder_block<const W: usize, const C: usize>(
-    obs: &[f32],
-    layout: SlotLayout,
-    weight: &[f32],
-    pooled: &[f32],
-    chain: Chain,
-    block: usize,
-    j0: usize,
-) -> [[f32; C]; W] {
-    let (len, hidden) = (layout.len(), weight.len() / W);
-    let w: [&[f32; C]; W] = std::array::from_fn(|k| {
-        weight[k * hidden + j0..][..C]
-            .try_into()
-            .expect("a full block")
-    });
-    let mut total = [[0.0f32; C]; W];
-    let mut acc = [[0.0f32; C]; W];
-    let (mut depth, mut first) = (0, true);
-    let mut flush = |acc: &mut [[f32; C]; W], total: &mut [[f32; C]; W]| {
-        if first {
-            *total = *acc;
-            first = false;
-        } else {
-            for (total, acc) in total.iter_mut().zip(acc.iter()) {
-                for (t, &a) in total.iter_mut().zip(acc) {
-                    *t += a;
-                }
-            }
-        }
-        *acc = [[0.0; C]; W];
-    };
-    for (row, dp) in obs.chunks_exact(len).zip(pooled.chunks_exact(hidden)) {
-        let dp: &[f32; C] = dp[j0..][..C].try_into().expect("a full block");
-        let slots = &row[layout.head..layout.head + layout.slots * W];
-        for slot in slots.as_chunks::<W>().0 {
-            if depth > 0 && depth % block == 0 {
-                flush(&mut acc, &mut total);
-            }
-            let mut z = [0.0f32; C];
-            for (z, &wv) in z.iter_mut().zip(w[0]) {
-                *z = chain.first(slot[0], wv);
-            }
-            for k in 1..W {
-                for (z, &wv) in z.iter_mut().zip(w[k]) {
-                    *z = slot[k].mul_add(wv, *z);
-                }
-            }
-            let mut dz = [0.0f32; C];
-            for ((dz, &z), &d) in dz.iter_mut().zip(&z).zip(dp) {
-                *dz = relu_backward(z, 0.0 + d);
-            }
-            for (acc, &a) in acc.iter_mut().zip(slot) {
-                for (acc, &d) in acc.iter_mut().zip(&dz) {
-                    *acc = a.mul_add(d, *acc);
-                }
-            }
-            depth += 1;
-        }
-    }
-    flush(&mut acc, &mut total);
-    total
 }
 
 /// A network's forward pass on the host for a training step: its outputs
@@ -596,6 +585,14 @@ mod tests {
     use crate::common::network::{Activation, BankShape, SlotLayout};
     use pursuit_env::SimRng;
 
+    /// DQN's observation at 4 × 10: own cell, ten slots of four, five blocked flags.
+    const DQN_LAYOUT: SlotLayout = SlotLayout {
+        head: 2,
+        slots: 10,
+        width: 4,
+        tail: 5,
+    };
+
     fn uniform(rng: &mut SimRng, n: usize) -> Vec<f32> {
         (0..n).map(|_| rng.random::<f32>() * 2.0 - 1.0).collect()
     }
@@ -620,12 +617,7 @@ mod tests {
         let device: Device = Backend::Flex.device();
         let train = device.clone().autodiff();
         let mut rng = SimRng::seed_from_u64(21);
-        let dqn = SlotLayout {
-            head: 2,
-            slots: 10,
-            width: 4,
-            tail: 5,
-        };
+        let dqn = DQN_LAYOUT;
         let cases = [
             (Some((dqn, 32)), 4, vec![64, 64], 5, 128),
             (Some((dqn, 32)), 1, vec![64, 64], 5, 60),
@@ -720,12 +712,7 @@ mod tests {
         }
         let device: Device = Backend::Flex.device();
         let mut rng = SimRng::seed_from_u64(4);
-        let layout = SlotLayout {
-            head: 2,
-            slots: 10,
-            width: 4,
-            tail: 5,
-        };
+        let layout = DQN_LAYOUT;
         let shape = BankShape {
             groups: 2,
             input: 2 + 5 + 32,

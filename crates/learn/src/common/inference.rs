@@ -136,24 +136,31 @@ impl HostSlotMlp {
             None => obs.to_vec(),
         };
         let last = self.layers.len() - 1;
-        for (i, layer) in self.layers.iter().enumerate() {
-            assert_eq!(x.len(), g * rows * layer.input, "a layer's input");
-            let mut y = vec![0.0; g * rows * layer.output];
-            let stride = layer.output.next_multiple_of(PAD);
-            for group in 0..g {
-                dense(
-                    &x[group * rows * layer.input..(group + 1) * rows * layer.input],
-                    layer.input,
-                    &layer.panels[group * layer.input * stride..][..layer.input * stride],
-                    Bias::Add(&layer.bias[group * layer.output..(group + 1) * layer.output]),
-                    i < last,
-                    Chain::of(rows),
-                    &mut y[group * rows * layer.output..(group + 1) * rows * layer.output],
-                );
-            }
-            x = y;
+        for i in 0..self.layers.len() {
+            x = self.layer(i, &x, rows, i < last);
         }
         x
+    }
+
+    /// Layer `i` of every group over `x` `[G, rows, input]`: `x · W + b`,
+    /// then ReLU if `activate`.
+    pub(super) fn layer(&self, i: usize, x: &[f32], rows: usize, activate: bool) -> Vec<f32> {
+        let (g, layer) = (self.groups, &self.layers[i]);
+        assert_eq!(x.len(), g * rows * layer.input, "a layer's input");
+        let mut y = vec![0.0; g * rows * layer.output];
+        let stride = layer.output.next_multiple_of(PAD);
+        for group in 0..g {
+            dense(
+                &x[group * rows * layer.input..(group + 1) * rows * layer.input],
+                layer.input,
+                &layer.panels[group * layer.input * stride..][..layer.input * stride],
+                Bias::Add(&layer.bias[group * layer.output..(group + 1) * layer.output]),
+                activate,
+                Chain::of(rows),
+                &mut y[group * rows * layer.output..(group + 1) * rows * layer.output],
+            );
+        }
+        y
     }
 }
 
