@@ -602,8 +602,9 @@ mod tests {
     }
 
     /// The host's gradients are Burn's autodiff gradients to the bit, on
-    /// DQN's shapes (a depth of 1,280 in the encoder: three depth blocks)
-    /// and on odd ones (widths off a block, one group, no encoder, no
+    /// DQN's shapes (a depth of 1,280 in the encoder: three depth blocks),
+    /// MAPPO's (the actors' encoder two blocks deep, the critic without an
+    /// encoder) and on odd ones (widths off a block, one group, no encoder, no
     /// tail), with empty slots, exact and negative zeros in the inputs and
     /// in the outputs' gradient. A chain summed in another order, a block
     /// boundary elsewhere or a bias summed from another start would change
@@ -618,11 +619,22 @@ mod tests {
         let train = device.clone().autodiff();
         let mut rng = SimRng::seed_from_u64(21);
         let dqn = DQN_LAYOUT;
+        // MAPPO's actors at 4 × 10: a head of own cell, identity and the
+        // other spiders, slots of five; 64 rows give a depth of 640 in the
+        // encoder, two blocks.
+        let mappo = SlotLayout {
+            head: 12,
+            slots: 10,
+            width: 5,
+            tail: 5,
+        };
+        // (encoder, groups, hidden, outputs, rows, input width without an encoder)
         let cases = [
-            (Some((dqn, 32)), 4, vec![64, 64], 5, 128),
-            (Some((dqn, 32)), 1, vec![64, 64], 5, 60),
+            (Some((dqn, 32)), 4, vec![64, 64], 5, 128, 0),
+            (Some((dqn, 32)), 1, vec![64, 64], 5, 60, 0),
             // Just above the dot-product kernel's 256 outputs (7 × 39).
-            (Some((dqn, 32)), 2, vec![64, 64], 5, 7),
+            (Some((dqn, 32)), 2, vec![64, 64], 5, 7, 0),
+            (Some((mappo, 32)), 4, vec![64, 64], 5, 64, 0),
             (
                 Some((
                     SlotLayout {
@@ -637,11 +649,14 @@ mod tests {
                 vec![24, 9],
                 5,
                 37,
+                0,
             ),
-            (None, 2, vec![64, 64], 5, 128),
+            (None, 2, vec![64, 64], 5, 128, 47),
+            // MAPPO's critic at 4 × 10: the global state, a value per spider.
+            (None, 1, vec![64, 64], 4, 64, 119),
         ];
-        for (slots, groups, hidden, output, rows) in cases {
-            let len = slots.map_or(47, |(l, _): (SlotLayout, usize)| l.len());
+        for (slots, groups, hidden, output, rows, plain) in cases {
+            let len = slots.map_or(plain, |(l, _): (SlotLayout, usize)| l.len());
             let shape = BankShape {
                 groups,
                 input: slots.map_or(len, |(l, h)| l.head + l.tail + h),
