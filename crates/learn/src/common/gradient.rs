@@ -35,7 +35,7 @@ use burn::module::{Module, Param};
 use burn::optim::GradientsParams;
 use burn::tensor::{Device, Gradients, Tensor, TensorData};
 
-use super::inference::{Bias, Chain, HostSlotMlp, MAX_DEPTH, PAD, dense, padded, panels, relu};
+use super::inference::{Bias, Chain, HostSlotMlp, MAX_DEPTH, PAD, dense, padded, panels};
 use super::network::{SlotLayout, SlotMlp};
 
 /// `gemm`'s depth block where both other sides are at most 64.
@@ -51,10 +51,11 @@ const HORIZONTAL_OUTPUTS: usize = 256;
 #[derive(Clone, Debug)]
 pub(crate) struct Tape {
     rows: usize,
-    /// Each layer's input `[G, rows, input]`.
+    /// Each layer's input `[G, rows, input]`. Past the first, these are the
+    /// hidden layers' outputs after ReLU, which pass ReLU's gradient exactly
+    /// where the inputs to ReLU did: `relu(z)` is NaN or positive exactly
+    /// where `z` is.
     inputs: Vec<Vec<f32>>,
-    /// Each hidden layer's output before ReLU `[G, rows, output]`.
-    pre: Vec<Vec<f32>>,
 }
 
 /// Every parameter's gradient, in the shapes of the parameters: the
@@ -98,41 +99,22 @@ impl HostSlotMlp {
     /// [`HostSlotMlp::forward`] that also keeps what
     /// [`HostSlotMlp::backward`] reads. The outputs are the same bits.
     pub(crate) fn forward_taped(&self, obs: &[f32], rows: usize) -> (Vec<f32>, Tape) {
-        let g = self.groups;
-        let mut tape = Tape {
-            rows,
-            inputs: Vec::with_capacity(self.layers.len()),
-            pre: Vec::with_capacity(self.layers.len().saturating_sub(1)),
-        };
-        let mut x = match &self.encoder {
-            Some(encoder) => encoder.forward(obs, g, rows),
-            None => obs.to_vec(),
-        };
-        let last = self.layers.len() - 1;
-        for i in 0..self.layers.len() {
-            let z = self.layer(i, &x, rows, false);
-            tape.inputs.push(std::mem::take(&mut x));
-            if i < last {
-                x = z.iter().map(|&v| relu(v)).collect();
-                tape.pre.push(z);
-            } else {
-                x = z;
-            }
-        }
-        (x, tape)
+        let mut inputs = Vec::with_capacity(self.layers.len());
+        let outputs = self.forward_keeping(obs, rows, |input| inputs.push(input));
+        (outputs, Tape { rows, inputs })
     }
 
     /// Every parameter's gradient, given the gradient `grad` `[G, rows,
     /// outputs]` of the outputs of the forward pass of `obs` that wrote
     /// `tape`. Only where [`HostSlotMlp::trains`] holds for `tape`'s rows.
-    pub(crate) fn backward(&self, obs: &[f32], tape: &Tape, grad: &[f32]) -> HostGrads {
+    pub(crate) fn backward(&self, obs: &[f32], tape: &Tape, grad: Vec<f32>) -> HostGrads {
         let (g, rows) = (self.groups, tape.rows);
         debug_assert!(self.trains(rows), "a batch the host does not train");
         let layers = self.layers.len();
         let mut weights = vec![Vec::new(); layers];
         let mut biases = vec![Vec::new(); layers];
         // The gradient of the current layer's pre-activation `[G, rows, output]`.
-        let mut dz = grad.to_vec();
+        let mut dz = grad;
         // The gradient of the encoder's pooled slots `[G, rows, hidden]`.
         let mut pooled = Vec::new();
         for i in (0..layers).rev() {
@@ -200,8 +182,8 @@ impl HostSlotMlp {
             }
             dz = dx
                 .iter()
-                .zip(&tape.pre[i - 1])
-                .map(|(&d, &z)| relu_backward(z, d))
+                .zip(&tape.inputs[i])
+                .map(|(&d, &a)| relu_backward(a, d))
                 .collect();
         }
         let encoder = self.encoder.as_ref().map(|e| {
@@ -443,6 +425,12 @@ impl Taped {
         Taped { host, tape, leaf }
     }
 
+    /// The leaf of `taped` where there is one, else what `burn` computes
+    /// (the same outputs, through Burn's autodiff).
+    pub(crate) fn leaf_or(taped: Option<&Taped>, burn: impl FnOnce() -> Tensor<2>) -> Tensor<2> {
+        taped.map_or_else(burn, |taped| taped.leaf.clone())
+    }
+
     /// Every parameter's gradient, the leaf's taken from `grads` (the
     /// backward pass of a loss that used it); `input` as given to
     /// [`Taped::new`].
@@ -452,7 +440,7 @@ impl Taped {
                 .grad(grads)
                 .expect("the loss depends on the outputs"),
         );
-        self.host.backward(input, &self.tape, &slope)
+        self.host.backward(input, &self.tape, slope)
     }
 }
 
@@ -698,7 +686,7 @@ mod tests {
             assert!(host_net.trains(rows), "{rows} rows");
             let (values, tape) = host_net.forward_taped(&obs, rows);
             assert_eq!(bits(&values), bits(&burn_values), "forward, {rows} rows");
-            let ours = host_net.backward(&obs, &tape, &grad);
+            let ours = host_net.backward(&obs, &tape, grad.clone());
 
             let what = format!("{groups} groups, {rows} rows, encoder {slots:?}");
             if let Some(encoder) = &net.slots {

@@ -130,21 +130,33 @@ impl HostSlotMlp {
     /// `[G, rows, observation] → [G, rows, outputs]` (flattened), as
     /// [`SlotMlp::forward`] computes it.
     pub(crate) fn forward(&self, obs: &[f32], rows: usize) -> Vec<f32> {
-        let g = self.groups;
+        self.forward_keeping(obs, rows, |_| {})
+    }
+
+    /// [`HostSlotMlp::forward`], handing each layer's input `[G, rows,
+    /// input]` to `keep` once the layer is done with it (what a backward
+    /// pass reads).
+    pub(super) fn forward_keeping(
+        &self,
+        obs: &[f32],
+        rows: usize,
+        mut keep: impl FnMut(Vec<f32>),
+    ) -> Vec<f32> {
         let mut x = match &self.encoder {
-            Some(encoder) => encoder.forward(obs, g, rows),
+            Some(encoder) => encoder.forward(obs, self.groups, rows),
             None => obs.to_vec(),
         };
         let last = self.layers.len() - 1;
         for i in 0..self.layers.len() {
-            x = self.layer(i, &x, rows, i < last);
+            let y = self.layer(i, &x, rows, i < last);
+            keep(std::mem::replace(&mut x, y));
         }
         x
     }
 
     /// Layer `i` of every group over `x` `[G, rows, input]`: `x · W + b`,
     /// then ReLU if `activate`.
-    pub(super) fn layer(&self, i: usize, x: &[f32], rows: usize, activate: bool) -> Vec<f32> {
+    fn layer(&self, i: usize, x: &[f32], rows: usize, activate: bool) -> Vec<f32> {
         let (g, layer) = (self.groups, &self.layers[i]);
         assert_eq!(x.len(), g * rows * layer.input, "a layer's input");
         let mut y = vec![0.0; g * rows * layer.output];
@@ -283,7 +295,7 @@ pub(super) fn fma_kernels() -> bool {
 
 /// burn-flex's ReLU: NaN and positive values pass, everything else is `+0`.
 #[inline(always)]
-pub(super) fn relu(x: f32) -> f32 {
+fn relu(x: f32) -> f32 {
     if x.is_nan() || x > 0.0 { x } else { 0.0 }
 }
 

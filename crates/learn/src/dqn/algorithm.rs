@@ -326,14 +326,10 @@ impl<'a> Run<'a> {
         let taped = online_host
             .filter(|host| host.trains(b))
             .map(|host| Taped::with(host, &self.batch.obs, b, [n * b, a], device));
-        let values = match &taped {
-            Some(taped) => taped.leaf.clone(),
-            None => {
-                let obs =
-                    Tensor::<3>::from_data(TensorData::new(self.batch.obs.clone(), dims), device);
-                online.forward(obs).reshape([n * b, a])
-            }
-        };
+        let values = Taped::leaf_or(taped.as_ref(), || {
+            let obs = Tensor::<3>::from_data(TensorData::new(self.batch.obs.clone(), dims), device);
+            online.forward(obs).reshape([n * b, a])
+        });
         let actions = Tensor::<2, Int>::from_data(
             TensorData::new(self.batch.actions.clone(), [n * b, 1]),
             device,

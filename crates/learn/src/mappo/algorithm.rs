@@ -279,14 +279,12 @@ impl<'a> Run<'a> {
                     [chunk.len(), self.shape.values()],
                     device,
                 );
-                let logits = match &actor {
-                    Some(taped) => taped.leaf.clone(),
-                    None => net.logits(self.shape, batch.actor_obs.clone()),
-                };
-                let values = match &critic {
-                    Some(taped) => taped.leaf.clone(),
-                    None => net.values(self.shape, batch.global.clone()),
-                };
+                let logits = Taped::leaf_or(actor.as_ref(), || {
+                    net.logits(self.shape, batch.actor_obs.clone())
+                });
+                let values = Taped::leaf_or(critic.as_ref(), || {
+                    net.values(self.shape, batch.global.clone())
+                });
                 let terms = losses_of(logits, values, batch, weights);
                 if epoch + 1 == c.epochs {
                     last_epoch.push(Tensor::cat(
