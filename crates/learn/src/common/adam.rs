@@ -75,6 +75,23 @@ impl Adam {
             lr: lr as f32,
         })
     }
+
+    /// [`Adam::step`] of one parameter held on the host: `theta` is the
+    /// parameter `id`'s value, updated in place with its gradient `grad`.
+    /// The same moments and bits as a step of the module holding it.
+    pub(crate) fn step_host(&mut self, lr: f64, id: ParamId, theta: &mut [f32], grad: &[f32]) {
+        let epsilon = self.epsilon;
+        self.moments_of(id, theta.len())
+            .update(theta, grad, lr as f32, epsilon);
+    }
+
+    fn moments_of(&mut self, id: ParamId, len: usize) -> &mut Moments {
+        self.moments.entry(id).or_insert_with(|| Moments {
+            time: 0,
+            first: vec![0.0; len],
+            second: vec![0.0; len],
+        })
+    }
 }
 
 struct Update<'a> {
@@ -94,12 +111,10 @@ impl ModuleMapper for Update<'_> {
         let (shape, device) = (inner.shape(), inner.device());
         let mut theta = host(inner);
         let grad = host(grad);
-        let moments = self.adam.moments.entry(id).or_insert_with(|| Moments {
-            time: 0,
-            first: vec![0.0; theta.len()],
-            second: vec![0.0; theta.len()],
-        });
-        moments.update(&mut theta, &grad, self.lr, self.adam.epsilon);
+        let epsilon = self.adam.epsilon;
+        self.adam
+            .moments_of(id, theta.len())
+            .update(&mut theta, &grad, self.lr, epsilon);
         let mut updated =
             Tensor::from_inner(Tensor::from_data(TensorData::new(theta, shape), &device));
         if require_grad {

@@ -31,6 +31,8 @@
 //! differentiates through Burn. A test compares every gradient's bits with
 //! Burn's.
 
+use std::borrow::Cow;
+
 use burn::module::{Module, Param};
 use burn::optim::GradientsParams;
 use burn::tensor::{Device, Gradients, Tensor, TensorData};
@@ -123,9 +125,9 @@ impl HostSlotMlp {
             assert_eq!(dz.len(), g * rows * output, "a layer's gradient");
             let stride = output.next_multiple_of(PAD);
             let dz_padded = if stride == output {
-                std::borrow::Cow::Borrowed(&dz[..])
+                Cow::Borrowed(&dz[..])
             } else {
-                std::borrow::Cow::Owned(padded(&dz, g * rows, output))
+                Cow::Owned(padded(&dz, g * rows, output))
             };
             let mut dw = vec![0.0; g * input * output];
             let mut db = vec![0.0; g * output];
@@ -216,16 +218,20 @@ impl HostSlotMlp {
 }
 
 impl HostGrads {
-    /// The gradients as Burn's, keyed by `net`'s parameters, on `device`
-    /// (the device of `net`'s gradient-free twin), for gradient clipping
-    /// and the optimiser.
-    pub(crate) fn into_params(self, net: &SlotMlp, device: &Device) -> GradientsParams {
-        let mut grads = GradientsParams::new();
-        self.register(net, device, &mut grads);
-        grads
+    /// The gradients in the module's visiting order: the encoder's weight,
+    /// then each layer's weight and bias.
+    pub(crate) fn into_ordered(self) -> Vec<Vec<f32>> {
+        let mut ordered = Vec::with_capacity(1 + 2 * self.weights.len());
+        ordered.extend(self.encoder);
+        for (weight, bias) in self.weights.into_iter().zip(self.biases) {
+            ordered.extend([weight, bias]);
+        }
+        ordered
     }
 
-    /// [`HostGrads::into_params`] into `grads`, beside what it holds.
+    /// The gradients as Burn's, keyed by `net`'s parameters, on `device`
+    /// (the device of `net`'s gradient-free twin), into `grads` beside what
+    /// it holds, for gradient clipping and the optimiser.
     pub(crate) fn register(self, net: &SlotMlp, device: &Device, grads: &mut GradientsParams) {
         let mut register = |param: &Param<Tensor<3>>, values: Vec<f32>| {
             let dims = param.val().dims();
@@ -387,15 +393,15 @@ fn gradient_of<'a>(pass: EncoderGradient<'a>, out: &mut [f32]) {
 /// A network's forward pass on the host for a training step: its outputs
 /// as a leaf of Burn's autodiff graph, for Burn to differentiate the loss
 /// down to, and what the host needs to go on from there.
-pub(crate) struct Taped {
-    host: HostSlotMlp,
+pub(crate) struct Taped<'a> {
+    host: Cow<'a, HostSlotMlp>,
     tape: Tape,
     /// The outputs `[G · rows, outputs]` reshaped to the caller's `dims`,
     /// on the autodiff device, requiring their gradient.
     pub(crate) leaf: Tensor<2>,
 }
 
-impl Taped {
+impl<'a> Taped<'a> {
     /// `net`'s outputs for `input` `[G, rows, len]` as a leaf of shape
     /// `dims` on `device` (an autodiff device), or `None` where the host
     /// would not give Burn's gradient ([`HostSlotMlp::new`],
@@ -406,20 +412,21 @@ impl Taped {
         rows: usize,
         dims: [usize; 2],
         device: &Device,
-    ) -> Option<Taped> {
+    ) -> Option<Taped<'a>> {
         let host = HostSlotMlp::new(&net.valid()).filter(|host| host.trains(rows))?;
-        Some(Taped::with(host, input, rows, dims, device))
+        Some(Taped::with(Cow::Owned(host), input, rows, dims, device))
     }
 
-    /// [`Taped::new`] with the host copy made already; only where
+    /// [`Taped::new`] with the host copy made already (or borrowed from a
+    /// [`HostTrainer`](super::trainer::HostTrainer)); only where
     /// [`HostSlotMlp::trains`] holds for `rows`.
     pub(crate) fn with(
-        host: HostSlotMlp,
+        host: Cow<'a, HostSlotMlp>,
         input: &[f32],
         rows: usize,
         dims: [usize; 2],
         device: &Device,
-    ) -> Taped {
+    ) -> Taped<'a> {
         let (outputs, tape) = host.forward_taped(input, rows);
         let leaf = Tensor::<2>::from_data(TensorData::new(outputs, dims), device).require_grad();
         Taped { host, tape, leaf }
@@ -427,7 +434,10 @@ impl Taped {
 
     /// The leaf of `taped` where there is one, else what `burn` computes
     /// (the same outputs, through Burn's autodiff).
-    pub(crate) fn leaf_or(taped: Option<&Taped>, burn: impl FnOnce() -> Tensor<2>) -> Tensor<2> {
+    pub(crate) fn leaf_or(
+        taped: Option<&Taped<'_>>,
+        burn: impl FnOnce() -> Tensor<2>,
+    ) -> Tensor<2> {
         taped.map_or_else(burn, |taped| taped.leaf.clone())
     }
 

@@ -17,4 +17,5 @@ pub mod obs;
 pub mod params;
 pub mod replay;
 pub mod seed;
+pub(crate) mod trainer;
 pub mod vec_env;

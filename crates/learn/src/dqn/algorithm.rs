@@ -4,6 +4,7 @@
 //! on a sampled minibatch against the target networks, which copy the
 //! online networks every `target_update` environment steps.
 
+use std::borrow::Cow;
 use std::time::Instant;
 
 use burn::module::Module;
@@ -24,6 +25,7 @@ use crate::common::inference::{HostSlotMlp, forward_either};
 use crate::common::network::{SlotMlp, argmax};
 use crate::common::replay::{ReplayBatch, ReplayBuffer, ReplayShape, StepBatch};
 use crate::common::seed::{Stream, rng};
+use crate::common::trainer::Trained;
 use crate::common::vec_env::{EpisodeStats, VecEnv};
 use crate::error::LearnError;
 
@@ -55,14 +57,16 @@ pub fn train(
     let shape = spec.shape()?;
     let device = config.backend.device();
     let train_device = device.clone().autodiff();
-    let mut online = SlotMlp::init(
+    // The online networks' parameters stay on the host through the run
+    // where the host trains them (`common::trainer`).
+    let mut online = Trained::new(SlotMlp::init(
         shape.slots,
         &shape.bank,
         1.0,
         &mut rng(seed, Stream::Init, 0),
         &train_device,
-    );
-    let mut target = Target::new(online.valid());
+    ));
+    let mut target = Target::new(online.net().valid());
     let mut optim = Adam::new(1e-5);
     let mut run = Run::new(config, &spec, &shape, seed, device)?;
     let mut curve = Vec::new();
@@ -73,14 +77,14 @@ pub fn train(
     let start = Instant::now();
     while run.steps < config.total_steps {
         let acting = Instant::now();
-        run.act_and_step(&online.valid())?;
+        run.act_and_step(&mut online)?;
         run.timing.rollout_secs += acting.elapsed().as_secs_f64();
         let updating = Instant::now();
         for _ in 0..run.gradient_steps_due() {
-            online = run.update(online, &target, &mut optim, &train_device);
+            run.update(&mut online, &target, &mut optim, &train_device);
         }
         if run.crossed(config.target_update) {
-            target = Target::new(online.valid());
+            target = Target::new(online.net().valid());
         }
         run.timing.update_secs += updating.elapsed().as_secs_f64();
         if run.crossed(config.steps_per_point) || run.steps >= config.total_steps {
@@ -88,7 +92,7 @@ pub fn train(
             let point = run.point();
             progress(&point);
             curve.push(point);
-            if best.observe(run.steps, point.mean_reward, || online.valid()) {
+            if best.observe(run.steps, point.mean_reward, || online.net().valid()) {
                 break;
             }
         }
@@ -99,7 +103,7 @@ pub fn train(
         shape: shape.clone(),
     };
     let counts = run.venv.steps_per_fly_count();
-    Ok(best.into_training(online.valid(), run.steps, curve, counts, model))
+    Ok(best.into_training(online.net().valid(), run.steps, curve, counts, model))
 }
 
 /// The target networks, with their host copy where it computes their
@@ -200,7 +204,7 @@ impl<'a> Run<'a> {
     }
 
     /// One ε-greedy step of every environment, stored in the replay buffer.
-    fn act_and_step(&mut self, net: &SlotMlp) -> Result<(), LearnError> {
+    fn act_and_step(&mut self, online: &mut Trained) -> Result<(), LearnError> {
         let (n, e, a, len) = (
             self.shape.spiders(),
             self.config.envs,
@@ -211,8 +215,13 @@ impl<'a> Run<'a> {
         // Under pure exploration no action needs the network.
         let q = (epsilon < 1.0).then(|| {
             let inference = Instant::now();
-            let host_net = HostSlotMlp::new(net);
-            let q = forward_either(net, host_net.as_ref(), &self.obs, [n, e, len], &self.device);
+            let q = match online.host() {
+                Some(host) => host.forward(&self.obs, e),
+                None => {
+                    let net = online.net().valid();
+                    forward_either(&net, None, &self.obs, [n, e, len], &self.device)
+                }
+            };
             self.timing.inference_secs += inference.elapsed().as_secs_f64();
             q
         });
@@ -282,13 +291,7 @@ impl<'a> Run<'a> {
     }
 
     /// One gradient step of every spider's network on its own minibatch.
-    fn update(
-        &mut self,
-        online: SlotMlp,
-        target: &Target,
-        optim: &mut Adam,
-        device: &Device,
-    ) -> SlotMlp {
+    fn update(&mut self, online: &mut Trained, target: &Target, optim: &mut Adam, device: &Device) {
         let c = self.config;
         let (n, b, a, len) = (
             self.shape.spiders(),
@@ -302,9 +305,10 @@ impl<'a> Run<'a> {
             forward_either(net, host_net, &self.batch.next_obs, dims, &self.device)
         };
         let next_target = next(&target.net, target.host.as_ref());
-        let online_valid = online.valid();
-        let online_host = HostSlotMlp::new(&online_valid);
-        let next_online = c.double.then(|| next(&online_valid, online_host.as_ref()));
+        let next_online = c.double.then(|| match online.host() {
+            Some(host) => host.forward(&self.batch.next_obs, b),
+            None => next(&online.net().valid(), None),
+        });
         td_targets(
             TdInputs {
                 rewards: &self.batch.rewards,
@@ -318,35 +322,42 @@ impl<'a> Run<'a> {
         );
         let targets =
             Tensor::<1>::from_data(TensorData::new(self.targets.clone(), [n * b]), device);
-        // Each spider's network gets the gradient of its own mean loss, as
-        // an independent learner would, not a 1/N share of the bank's mean.
-        // The network's gradient on the host where it is Burn's bits
-        // (`common::gradient`): Burn differentiates the loss down to a leaf
-        // holding the action values.
-        let taped = online_host
-            .filter(|host| host.trains(b))
-            .map(|host| Taped::with(host, &self.batch.obs, b, [n * b, a], device));
-        let values = Taped::leaf_or(taped.as_ref(), || {
-            let obs = Tensor::<3>::from_data(TensorData::new(self.batch.obs.clone(), dims), device);
-            online.forward(obs).reshape([n * b, a])
-        });
         let actions = Tensor::<2, Int>::from_data(
             TensorData::new(self.batch.actions.clone(), [n * b, 1]),
             device,
         );
-        let predicted = values.gather(1, actions).reshape([n * b]);
-        let loss = huber(predicted, targets, c.huber_delta);
+        // Each spider's network gets the gradient of its own mean loss, as
+        // an independent learner would, not a 1/N share of the bank's mean.
+        let loss_of = |values: Tensor<2>| {
+            let predicted = values.gather(1, actions).reshape([n * b]);
+            huber(predicted, targets, c.huber_delta)
+        };
+        self.updates += 1;
+        // The network's gradient and step on the host where they are Burn's
+        // bits (`common::gradient`, `common::trainer`): Burn differentiates
+        // the loss down to a leaf holding the action values.
+        if let Some(trainer) = online.trainer().filter(|t| t.host().trains(b)) {
+            let taped = Taped::with(
+                Cow::Borrowed(trainer.host()),
+                &self.batch.obs,
+                b,
+                [n * b, a],
+                device,
+            );
+            let loss = loss_of(taped.leaf.clone());
+            self.losses.push(loss.clone().detach());
+            let grads = taped.backward(&loss.mul_scalar(n as f32).backward(), &self.batch.obs);
+            trainer.step(grads, c.max_grad_norm, c.learning_rate, optim, &self.device);
+            return;
+        }
+        let net = online.net().clone();
+        let obs = Tensor::<3>::from_data(TensorData::new(self.batch.obs.clone(), dims), device);
+        let loss = loss_of(net.forward(obs).reshape([n * b, a]));
         self.losses.push(loss.clone().detach());
         let backward = loss.mul_scalar(n as f32).backward();
-        let mut grads = match taped {
-            Some(taped) => taped
-                .backward(&backward, &self.batch.obs)
-                .into_params(&online, &self.device),
-            None => GradientsParams::from_grads(backward, &online),
-        };
-        clip_global_norm(&online, &mut grads, c.max_grad_norm);
-        self.updates += 1;
-        optim.step(c.learning_rate, online, grads)
+        let mut grads = GradientsParams::from_grads(backward, &net);
+        clip_global_norm(&net, &mut grads, c.max_grad_norm);
+        online.replace(optim.step(c.learning_rate, net, grads));
     }
 
     fn point(&mut self) -> CurvePoint {

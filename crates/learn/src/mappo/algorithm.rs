@@ -2,6 +2,7 @@
 //! current actors, estimate advantages with the centralised critic, and
 //! improve both networks with PPO-clip for a few epochs of minibatches.
 
+use std::borrow::Cow;
 use std::time::Instant;
 
 use burn::module::Module;
@@ -11,7 +12,7 @@ use pursuit_env::{Action, Scenario, SimRng, Status};
 use rand::Rng;
 
 use super::hyperparams::{Credit, ValidMappoConfig};
-use super::loss::{LossWeights, losses_of};
+use super::loss::{LossWeights, Losses, losses_of};
 use super::model::{MappoModel, MappoNet, ModelSpec, NetShape};
 use crate::common::adam::Adam;
 use crate::common::backend::{host, keep_freed_memory};
@@ -22,6 +23,7 @@ use crate::common::gradient::Taped;
 use crate::common::inference::HostSlotMlp;
 use crate::common::network::SlotMlp;
 use crate::common::seed::{Stream, rng};
+use crate::common::trainer::HostTrainer;
 use crate::common::vec_env::{EpisodeStats, VecEnv};
 use crate::error::LearnError;
 
@@ -252,31 +254,69 @@ impl<'a> Run<'a> {
             entropy_coef: c.entropy_coef,
         };
         let mut last_epoch = Vec::new();
+        // Both networks' parameters stay on the host through the update
+        // (`common::trainer`) while the host trains them; Burn's copy is
+        // written back at the end, or before a minibatch the host does not
+        // train (Burn's bits either way).
+        let mut trainers = Trainers::new(&net);
         for epoch in 0..c.epochs {
             shuffle(&mut self.indices, &mut self.shuffle_rng);
             for chunk in self.indices.chunks(c.minibatch) {
                 self.buffer.gather(chunk, &mut self.minibatch);
                 let batch = self.minibatch.to_tensors(device);
+                let rows = chunk.len();
+                let actor_rows = rows * self.shape.spiders / self.shape.actor.groups;
+                let actor_dims = [rows * self.shape.spiders, self.shape.actions()];
+                let critic_dims = [rows, self.shape.values()];
+                let on_host = trainers.as_ref().is_some_and(|t| {
+                    t.actor.host().trains(actor_rows) && t.critic.host().trains(rows)
+                });
+                if let Some(t) = trainers.as_mut().filter(|_| on_host) {
+                    let m = &self.minibatch;
+                    let actor = Taped::with(
+                        Cow::Borrowed(t.actor.host()),
+                        &m.actor_obs,
+                        actor_rows,
+                        actor_dims,
+                        device,
+                    );
+                    let critic = Taped::with(
+                        Cow::Borrowed(t.critic.host()),
+                        &m.global,
+                        rows,
+                        critic_dims,
+                        device,
+                    );
+                    let terms = losses_of(actor.leaf.clone(), critic.leaf.clone(), batch, weights);
+                    keep_last(epoch + 1 == c.epochs, &terms, &mut last_epoch);
+                    let backward = terms.total.backward();
+                    let actor_grads = actor.backward(&backward, &m.actor_obs);
+                    let critic_grads = critic.backward(&backward, &m.global);
+                    let (lr, max_norm) = (c.learning_rate, c.max_grad_norm);
+                    t.actor.step(actor_grads, max_norm, lr, optim, &self.device);
+                    t.critic
+                        .step(critic_grads, max_norm, lr, optim, &self.device);
+                    continue;
+                }
+                if let Some(t) = trainers.take() {
+                    net = t.write(net);
+                }
                 // Each network's gradient on the host where it is Burn's
                 // bits (`common::gradient`): Burn differentiates the loss
                 // down to leaves holding the logits and the values.
-                let actor_rows = chunk.len() * self.shape.spiders / self.shape.actor.groups;
                 let actor = Taped::new(
                     &net.actor,
                     &self.minibatch.actor_obs,
                     actor_rows,
-                    [chunk.len() * self.shape.spiders, self.shape.actions()],
+                    actor_dims,
                     device,
                 );
-                let critic_net = SlotMlp {
-                    slots: None,
-                    mlp: net.critic.clone(),
-                };
+                let critic_net = critic_bank(&net);
                 let critic = Taped::new(
                     &critic_net,
                     &self.minibatch.global,
-                    chunk.len(),
-                    [chunk.len(), self.shape.values()],
+                    rows,
+                    critic_dims,
                     device,
                 );
                 let logits = Taped::leaf_or(actor.as_ref(), || {
@@ -286,16 +326,7 @@ impl<'a> Run<'a> {
                     net.values(self.shape, batch.global.clone())
                 });
                 let terms = losses_of(logits, values, batch, weights);
-                if epoch + 1 == c.epochs {
-                    last_epoch.push(Tensor::cat(
-                        vec![
-                            terms.policy.detach(),
-                            terms.value.detach(),
-                            terms.entropy.detach(),
-                        ],
-                        0,
-                    ));
-                }
+                keep_last(epoch + 1 == c.epochs, &terms, &mut last_epoch);
                 let backward = terms.total.backward();
                 let (actor, critic) = (
                     actor.map(|taped| taped.backward(&backward, &self.minibatch.actor_obs)),
@@ -311,7 +342,11 @@ impl<'a> Run<'a> {
                 clip_global_norm(&net.actor, &mut grads, c.max_grad_norm);
                 clip_global_norm(&net.critic, &mut grads, c.max_grad_norm);
                 net = optim.step(c.learning_rate, net, grads);
+                trainers = Trainers::new(&net);
             }
+        }
+        if let Some(t) = trainers {
+            net = t.write(net);
         }
         self.updates += 1;
         let means = Tensor::stack::<2>(last_epoch, 0).mean_dim(0).into_data();
@@ -332,6 +367,56 @@ impl<'a> Run<'a> {
             entropy,
             timing: self.timing,
         }
+    }
+}
+
+/// The actors' and the critic's parameters on the host through an update.
+struct Trainers {
+    actor: HostTrainer,
+    critic: HostTrainer,
+}
+
+impl Trainers {
+    /// Both networks' trainers, or `None` unless the host has both.
+    fn new(net: &MappoNet) -> Option<Trainers> {
+        Some(Trainers {
+            actor: HostTrainer::new(&net.actor)?,
+            critic: HostTrainer::new(&critic_bank(net))?,
+        })
+    }
+
+    /// `net` with the host's parameters.
+    fn write(self, net: MappoNet) -> MappoNet {
+        let critic = SlotMlp {
+            slots: None,
+            mlp: net.critic,
+        };
+        MappoNet {
+            actor: self.actor.write(net.actor),
+            critic: self.critic.write(critic).mlp,
+        }
+    }
+}
+
+/// The critic as a bank without an encoder (the shape the host's networks take).
+fn critic_bank(net: &MappoNet) -> SlotMlp {
+    SlotMlp {
+        slots: None,
+        mlp: net.critic.clone(),
+    }
+}
+
+/// Keeps the detached losses of a minibatch of the last epoch, for the diagnostics.
+fn keep_last(last: bool, terms: &Losses, kept: &mut Vec<Tensor<1>>) {
+    if last {
+        kept.push(Tensor::cat(
+            vec![
+                terms.policy.clone().detach(),
+                terms.value.clone().detach(),
+                terms.entropy.clone().detach(),
+            ],
+            0,
+        ));
     }
 }
 
