@@ -329,7 +329,12 @@ impl Bias<'_> {
 /// stride]`, zero-padded beyond the bias's columns), then ReLU if `activate`:
 /// each output one FMA chain from zero over the depth, then one rounded
 /// addition of the bias (see the module documentation). Blocks of up to
-/// [`ROWS`] × [`COLUMNS`] outputs stay in registers over the whole depth.
+/// [`ROWS`] × [`COLUMNS`] outputs stay in registers over the whole depth,
+/// and the narrow block of [`PAD`] columns that a `stride` off a multiple
+/// of [`COLUMNS`] leaves (the five action values) takes [`NARROW_ROWS`]
+/// rows at a time: with half the chains per row, twice the rows keep the
+/// FMA units as busy. Each output's chain is the same whatever the block,
+/// so the blocking changes no bit.
 #[multiversion::multiversion(targets("x86_64+avx2+fma"))]
 pub(super) fn dense<'a>(
     x: &[f32],
@@ -342,46 +347,72 @@ pub(super) fn dense<'a>(
 ) {
     let (output, stride) = (b.columns(), w.len() / input);
     let rows = x.len() / input;
+    let wide = stride - stride % COLUMNS;
     let mut r0 = 0;
     while r0 < rows {
-        if rows - r0 >= ROWS {
-            dense_rows::<ROWS>(x, input, r0, w, stride, b, activate, chain, y);
-            r0 += ROWS;
-        } else {
-            dense_rows::<1>(x, input, r0, w, stride, b, activate, chain, y);
-            r0 += 1;
+        r0 += match rows - r0 {
+            ROWS.. => wide_rows::<ROWS>(x, input, r0, w, wide, b, activate, chain, y),
+            _ => wide_rows::<1>(x, input, r0, w, wide, b, activate, chain, y),
+        };
+    }
+    if wide < stride {
+        let mut r0 = 0;
+        while r0 < rows {
+            r0 += match rows - r0 {
+                NARROW_ROWS.. => {
+                    narrow_rows::<NARROW_ROWS>(x, input, r0, w, wide, b, activate, chain, y)
+                }
+                ROWS.. => narrow_rows::<ROWS>(x, input, r0, w, wide, b, activate, chain, y),
+                _ => narrow_rows::<1>(x, input, r0, w, wide, b, activate, chain, y),
+            };
         }
     }
     debug_assert_eq!(y.len(), rows * output);
 }
 
-/// Rows `r0 .. r0 + R` of [`dense`].
+/// Rows per register block of [`dense`]'s narrow block.
+const NARROW_ROWS: usize = 8;
+
+/// The full blocks (columns `0 .. wide`) of rows `r0 .. r0 + R` of
+/// [`dense`]; returns `R`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn dense_rows<const R: usize>(
+fn wide_rows<const R: usize>(
     x: &[f32],
     input: usize,
     r0: usize,
     w: &[f32],
-    stride: usize,
+    wide: usize,
     b: Bias<'_>,
     activate: bool,
     chain: Chain,
     y: &mut [f32],
-) {
-    let output = b.columns();
-    let mut j0 = 0;
-    while j0 < output {
-        if stride - j0 >= COLUMNS {
-            let acc = block::<R, COLUMNS>(x, input, r0, w, j0, chain);
-            store(&acc, r0, j0, b, activate, y);
-            j0 += COLUMNS;
-        } else {
-            let acc = block::<R, PAD>(x, input, r0, w, j0, chain);
-            store(&acc, r0, j0, b, activate, y);
-            j0 += PAD;
-        }
+) -> usize {
+    for j0 in (0..wide).step_by(COLUMNS) {
+        let acc = block::<R, COLUMNS>(x, input, r0, w, j0, chain);
+        store(&acc, r0, j0, b, activate, y);
     }
+    R
+}
+
+/// The narrow block (columns `wide .. wide + PAD`) of rows `r0 .. r0 + R`
+/// of [`dense`]; returns `R`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn narrow_rows<const R: usize>(
+    x: &[f32],
+    input: usize,
+    r0: usize,
+    w: &[f32],
+    wide: usize,
+    b: Bias<'_>,
+    activate: bool,
+    chain: Chain,
+    y: &mut [f32],
+) -> usize {
+    let acc = block::<R, PAD>(x, input, r0, w, wide, chain);
+    store(&acc, r0, wide, b, activate, y);
+    R
 }
 
 /// The FMA chains of outputs `[r0, r0 + R) × [j0, j0 + C)`.

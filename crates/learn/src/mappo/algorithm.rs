@@ -157,8 +157,9 @@ impl<'a> Run<'a> {
         let s = self.buffer.shape;
         let (n, e, k, a) = (s.spiders, s.envs, s.values, self.shape.actions());
         let mut logp_row = vec![0.0f32; a];
-        // The actors do not change while the buffer fills.
+        // The networks do not change while the buffer fills.
         let host_actor = HostSlotMlp::new(&net.actor);
+        let host_critic = HostSlotMlp::new(&critic_bank(net));
         for t in 0..s.horizon {
             let (actor, global) = step_slices(&mut self.buffer, t);
             self.venv.observe(actor, global);
@@ -171,7 +172,14 @@ impl<'a> Run<'a> {
                 [n, e, s.agent_len],
                 &self.device,
             );
-            let values = forward_values(net, self.shape, global, [e, s.global_len], &self.device);
+            let values = forward_values(
+                net,
+                host_critic.as_ref(),
+                self.shape,
+                global,
+                [e, s.global_len],
+                &self.device,
+            );
             self.timing.inference_secs += inference.elapsed().as_secs_f64();
             self.buffer.values[t * e * k..(t + 1) * e * k].copy_from_slice(&values);
             for env in 0..e {
@@ -198,7 +206,14 @@ impl<'a> Run<'a> {
         let mut global = vec![0.0f32; e * s.global_len];
         self.venv.observe(&mut actor, &mut global);
         let inference = Instant::now();
-        let bootstrap = forward_values(net, self.shape, &global, [e, s.global_len], &self.device);
+        let bootstrap = forward_values(
+            net,
+            host_critic.as_ref(),
+            self.shape,
+            &global,
+            [e, s.global_len],
+            &self.device,
+        );
         self.timing.inference_secs += inference.elapsed().as_secs_f64();
         self.buffer.fill_next_values(&bootstrap);
         self.buffer
@@ -451,14 +466,20 @@ pub(crate) fn forward_logits(
     host(net.logits(shape, input))
 }
 
-/// Critic values `[B, K]` of global states `[B, len]`, on the host.
+/// Critic values `[B, K]` of global states `[B, len]`, on the host:
+/// computed there by `host_critic` (the critic as a [`HostSlotMlp`]) where
+/// it is there, with the same bits, through Burn otherwise.
 pub(crate) fn forward_values(
     net: &MappoNet,
+    host_critic: Option<&HostSlotMlp>,
     shape: &NetShape,
     global: &[f32],
     dims: [usize; 2],
     device: &Device,
 ) -> Vec<f32> {
+    if let Some(critic) = host_critic {
+        return critic.forward(global, dims[0]);
+    }
     let input = Tensor::<2>::from_data(TensorData::new(global.to_vec(), dims), device);
     host(net.values(shape, input))
 }
