@@ -351,21 +351,21 @@ pub(super) fn dense<'a>(
     let mut r0 = 0;
     while r0 < rows {
         r0 += match rows - r0 {
-            ROWS.. => wide_rows::<ROWS>(x, input, r0, w, wide, b, activate, chain, y),
-            _ => wide_rows::<1>(x, input, r0, w, wide, b, activate, chain, y),
+            ROWS.. => dense_rows::<ROWS, COLUMNS>(x, input, r0, w, 0..wide, b, activate, chain, y),
+            _ => dense_rows::<1, COLUMNS>(x, input, r0, w, 0..wide, b, activate, chain, y),
         };
     }
-    if wide < stride {
-        let mut r0 = 0;
-        while r0 < rows {
-            r0 += match rows - r0 {
-                NARROW_ROWS.. => {
-                    narrow_rows::<NARROW_ROWS>(x, input, r0, w, wide, b, activate, chain, y)
-                }
-                ROWS.. => narrow_rows::<ROWS>(x, input, r0, w, wide, b, activate, chain, y),
-                _ => narrow_rows::<1>(x, input, r0, w, wide, b, activate, chain, y),
-            };
-        }
+    let narrow = wide..stride;
+    let mut r0 = 0;
+    while r0 < rows && !narrow.is_empty() {
+        let n = narrow.clone();
+        r0 += match rows - r0 {
+            NARROW_ROWS.. => {
+                dense_rows::<NARROW_ROWS, PAD>(x, input, r0, w, n, b, activate, chain, y)
+            }
+            ROWS.. => dense_rows::<ROWS, PAD>(x, input, r0, w, n, b, activate, chain, y),
+            _ => dense_rows::<1, PAD>(x, input, r0, w, n, b, activate, chain, y),
+        };
     }
     debug_assert_eq!(y.len(), rows * output);
 }
@@ -373,45 +373,25 @@ pub(super) fn dense<'a>(
 /// Rows per register block of [`dense`]'s narrow block.
 const NARROW_ROWS: usize = 8;
 
-/// The full blocks (columns `0 .. wide`) of rows `r0 .. r0 + R` of
-/// [`dense`]; returns `R`.
+/// Rows `r0 .. r0 + R` of [`dense`] in the blocks of `C` columns that
+/// make up `columns`; returns `R`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn wide_rows<const R: usize>(
+fn dense_rows<const R: usize, const C: usize>(
     x: &[f32],
     input: usize,
     r0: usize,
     w: &[f32],
-    wide: usize,
+    columns: std::ops::Range<usize>,
     b: Bias<'_>,
     activate: bool,
     chain: Chain,
     y: &mut [f32],
 ) -> usize {
-    for j0 in (0..wide).step_by(COLUMNS) {
-        let acc = block::<R, COLUMNS>(x, input, r0, w, j0, chain);
+    for j0 in columns.step_by(C) {
+        let acc = block::<R, C>(x, input, r0, w, j0, chain);
         store(&acc, r0, j0, b, activate, y);
     }
-    R
-}
-
-/// The narrow block (columns `wide .. wide + PAD`) of rows `r0 .. r0 + R`
-/// of [`dense`]; returns `R`.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn narrow_rows<const R: usize>(
-    x: &[f32],
-    input: usize,
-    r0: usize,
-    w: &[f32],
-    wide: usize,
-    b: Bias<'_>,
-    activate: bool,
-    chain: Chain,
-    y: &mut [f32],
-) -> usize {
-    let acc = block::<R, PAD>(x, input, r0, w, wide, chain);
-    store(&acc, r0, wide, b, activate, y);
     R
 }
 
