@@ -30,9 +30,9 @@ use std::collections::HashMap;
 
 use burn::module::{Module, ModuleMapper, Param, ParamId};
 use burn::optim::GradientsParams;
-use burn::tensor::{Tensor, TensorData};
+use burn::tensor::Tensor;
 
-use crate::common::backend::host;
+use crate::common::backend::{host, refilled};
 
 /// Burn's default `β₁`.
 const BETA_1: f32 = 0.9;
@@ -54,6 +54,8 @@ struct Moments {
     time: i32,
     first: Vec<f32>,
     second: Vec<f32>,
+    /// Scratch for [`pass`]: which elements are risky this step.
+    risky: Vec<u8>,
 }
 
 impl Adam {
@@ -90,6 +92,7 @@ impl Adam {
             time: 0,
             first: vec![0.0; len],
             second: vec![0.0; len],
+            risky: Vec::with_capacity(len),
         })
     }
 }
@@ -106,21 +109,13 @@ impl ModuleMapper for Update<'_> {
         let Some(grad) = self.grads.remove::<D>(id) else {
             return Param::from_mapped_value(id, tensor, mapper);
         };
-        let require_grad = tensor.is_require_grad();
-        let inner = tensor.inner();
-        let (shape, device) = (inner.shape(), inner.device());
-        let mut theta = host(inner);
+        let mut theta = host(tensor.clone().inner());
         let grad = host(grad);
         let epsilon = self.adam.epsilon;
         self.adam
             .moments_of(id, theta.len())
             .update(&mut theta, &grad, self.lr, epsilon);
-        let mut updated =
-            Tensor::from_inner(Tensor::from_data(TensorData::new(theta, shape), &device));
-        if require_grad {
-            updated = updated.require_grad();
-        }
-        Param::from_mapped_value(id, updated, mapper)
+        Param::from_mapped_value(id, refilled(tensor, theta), mapper)
     }
 }
 
@@ -139,6 +134,7 @@ impl Moments {
             grad,
             &mut self.first,
             &mut self.second,
+            &mut self.risky,
             Constants {
                 first_step,
                 factor,
@@ -174,10 +170,14 @@ struct Constants {
 /// than with none, and this pass 2.2 times faster than that loop
 /// (`docs/DECISIONS.md`, "The default grid").
 #[multiversion::multiversion(targets("x86_64+avx2"))]
-fn pass(theta: &mut [f32], grad: &[f32], first: &mut [f32], second: &mut [f32], k: Constants) {
-    let apply = |theta: &mut f32, m: f32, v: f32| {
-        *theta -= ((m * k.factor) / (v.sqrt() + k.shift)) * k.lr;
-    };
+fn pass(
+    theta: &mut [f32],
+    grad: &[f32],
+    first: &mut [f32],
+    second: &mut [f32],
+    flags: &mut Vec<u8>,
+    k: Constants,
+) {
     if k.first_step {
         let elements = theta
             .iter_mut()
@@ -186,7 +186,7 @@ fn pass(theta: &mut [f32], grad: &[f32], first: &mut [f32], second: &mut [f32], 
         for ((theta, &g), (m, v)) in elements {
             *m = g * TAKE_1;
             *v = (g * g) * TAKE_2;
-            apply(theta, *m, *v);
+            apply(theta, *m, *v, k);
         }
         return;
     }
@@ -194,12 +194,14 @@ fn pass(theta: &mut [f32], grad: &[f32], first: &mut [f32], second: &mut [f32], 
     // between them, each risky element through `step_one`. Which are risky
     // is found first (a vector loop too), then looked for a word at a time.
     let negligible = Negligible::new(k);
-    let flags: Vec<u8> = first
-        .iter()
-        .zip(second.iter())
-        .zip(grad)
-        .map(|((&m, &v), &g)| u8::from(risky(m, v, g)))
-        .collect();
+    flags.clear();
+    flags.extend(
+        first
+            .iter()
+            .zip(second.iter())
+            .zip(grad)
+            .map(|((&m, &v), &g)| u8::from(risky(m, v, g))),
+    );
     let mut run = 0;
     for (w, word) in flags.chunks(WORD).enumerate() {
         if word.iter().fold(0, |any, &f| any | f) == 0 {
@@ -246,10 +248,22 @@ fn plain(theta: &mut [f32], grad: &[f32], first: &mut [f32], second: &mut [f32],
         .zip(grad)
         .zip(first.iter_mut().zip(second.iter_mut()));
     for ((theta, &g), (m, v)) in elements {
-        *m = *m * BETA_1 + g * TAKE_1;
-        *v = *v * BETA_2 + (g * g) * TAKE_2;
-        *theta -= ((*m * k.factor) / (v.sqrt() + k.shift)) * k.lr;
+        step_plain(theta, g, m, v, k);
     }
+}
+
+/// One element's step after the first: the moments, then [`apply`].
+#[inline(always)]
+fn step_plain(theta: &mut f32, g: f32, m: &mut f32, v: &mut f32, k: Constants) {
+    *m = *m * BETA_1 + g * TAKE_1;
+    *v = *v * BETA_2 + (g * g) * TAKE_2;
+    apply(theta, *m, *v, k);
+}
+
+/// The parameter's update from its new moments.
+#[inline(always)]
+fn apply(theta: &mut f32, m: f32, v: f32, k: Constants) {
+    *theta -= ((m * k.factor) / (v.sqrt() + k.shift)) * k.lr;
 }
 
 /// `1 − β₁` and `1 − β₂`, as `f32` computes them.
@@ -304,12 +318,10 @@ fn step_one(
         let v1 = plus_zero(v1, (g * g) * TAKE_2);
         (*m, *v) = (m1, v1);
         if !negligible.of(*theta) {
-            *theta -= ((m1 * k.factor) / (v1.sqrt() + k.shift)) * k.lr;
+            apply(theta, m1, v1, k);
         }
     } else {
-        *m = *m * BETA_1 + g * TAKE_1;
-        *v = *v * BETA_2 + (g * g) * TAKE_2;
-        *theta -= ((*m * k.factor) / (v.sqrt() + k.shift)) * k.lr;
+        step_plain(theta, g, m, v, k);
     }
 }
 
@@ -488,7 +500,14 @@ mod tests {
                     shift: [1e-5, 1e-8, 1e-30][step as usize % 3] * correction_2,
                     lr: [3e-4, 1e-2, 1e-30][step as usize % 3],
                 };
-                pass(&mut theta, &grad, &mut first, &mut second, k);
+                pass(
+                    &mut theta,
+                    &grad,
+                    &mut first,
+                    &mut second,
+                    &mut Vec::new(),
+                    k,
+                );
                 plain(&mut t2, &grad, &mut m2, &mut v2, k);
                 let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 assert_eq!(

@@ -79,6 +79,23 @@ pub(crate) fn keep_freed_memory() {
     drop(std::hint::black_box(block));
 }
 
+/// A tensor of `tensor`'s shape and device holding `values`, requiring its
+/// gradient where `tensor` did: a parameter's new value.
+pub(crate) fn refilled<const D: usize>(tensor: Tensor<D>, values: Vec<f32>) -> Tensor<D> {
+    let require_grad = tensor.is_require_grad();
+    let inner = tensor.inner();
+    let (shape, device) = (inner.shape(), inner.device());
+    let value = Tensor::from_inner(Tensor::from_data(
+        burn::tensor::TensorData::new(values, shape),
+        &device,
+    ));
+    if require_grad {
+        value.require_grad()
+    } else {
+        value
+    }
+}
+
 /// A float tensor's values on the host, in row-major order. Every network
 /// and optimiser tensor of this crate is `f32`.
 pub(crate) fn host<const D: usize>(tensor: Tensor<D>) -> Vec<f32> {

@@ -575,7 +575,7 @@ fn outer_block<const R: usize, const C: usize>(
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use rand::{Rng, SeedableRng};
 
     use super::*;
@@ -584,7 +584,7 @@ mod tests {
     use pursuit_env::SimRng;
 
     /// DQN's observation at 4 × 10: own cell, ten slots of four, five blocked flags.
-    const DQN_LAYOUT: SlotLayout = SlotLayout {
+    pub(in crate::common) const DQN_LAYOUT: SlotLayout = SlotLayout {
         head: 2,
         slots: 10,
         width: 4,

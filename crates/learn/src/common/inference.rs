@@ -111,20 +111,49 @@ impl HostSlotMlp {
                 return None;
             }
             groups = g;
-            let weight = host(layer.weight.val());
             layers.push(HostLayer {
                 input,
                 output,
-                panels: panels(&weight, g, input, output, |k, j| k * output + j),
-                weight,
+                weight: host(layer.weight.val()),
+                panels: Vec::new(),
                 bias: host(layer.bias.val()),
             });
         }
-        Some(HostSlotMlp {
+        let mut host = HostSlotMlp {
             groups,
             encoder,
             layers,
-        })
+        };
+        host.refresh_panels();
+        Some(host)
+    }
+
+    /// Every layer's [`dense`] panels from its weight, after a change of
+    /// the weights.
+    pub(super) fn refresh_panels(&mut self) {
+        for layer in &mut self.layers {
+            let output = layer.output;
+            layer.panels = panels(&layer.weight, self.groups, layer.input, output, |k, j| {
+                k * output + j
+            });
+        }
+    }
+
+    /// The parameters' values in their module's visiting order: the
+    /// encoder's weight, then each layer's weight and bias.
+    pub(super) fn params(&self) -> impl Iterator<Item = &Vec<f32>> {
+        let encoder = self.encoder.iter().map(|e| &e.weight);
+        encoder.chain(self.layers.iter().flat_map(|l| [&l.weight, &l.bias]))
+    }
+
+    /// [`HostSlotMlp::params`], to change them (then [`HostSlotMlp::refresh_panels`]).
+    pub(super) fn params_mut(&mut self) -> impl Iterator<Item = &mut Vec<f32>> {
+        let encoder = self.encoder.iter_mut().map(|e| &mut e.weight);
+        encoder.chain(
+            self.layers
+                .iter_mut()
+                .flat_map(|l| [&mut l.weight, &mut l.bias]),
+        )
     }
 
     /// `[G, rows, observation] → [G, rows, outputs]` (flattened), as

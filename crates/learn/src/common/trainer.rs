@@ -22,8 +22,9 @@ use burn::module::{Module, ModuleMapper, Param, ParamId};
 use burn::tensor::{Device, Tensor, TensorData};
 
 use super::adam::Adam;
+use super::backend::refilled;
 use super::gradient::HostGrads;
-use super::inference::{HostSlotMlp, panels};
+use super::inference::{HostSlotMlp, forward_either};
 use super::network::SlotMlp;
 
 /// A [`SlotMlp`]'s parameters on the host between snapshots into Burn; see
@@ -33,7 +34,7 @@ pub(crate) struct HostTrainer {
     host: HostSlotMlp,
     /// The parameters' ids in the module's visiting order: the encoder's
     /// weight, then each layer's weight and bias (the order of
-    /// [`HostTrainer::params_mut`] and of the gradients' norm).
+    /// [`HostSlotMlp::params`] and of the gradients' norm).
     ids: Vec<ParamId>,
 }
 
@@ -76,43 +77,21 @@ impl HostTrainer {
                 *value *= factor;
             }
         }
-        let ids = self.ids.clone();
-        for ((id, theta), grad) in ids.into_iter().zip(self.params_mut()).zip(&grads) {
+        for ((&id, theta), grad) in self.ids.iter().zip(self.host.params_mut()).zip(&grads) {
             optim.step_host(lr, id, theta, grad);
         }
-        let groups = self.host.groups;
-        for layer in &mut self.host.layers {
-            let output = layer.output;
-            layer.panels = panels(&layer.weight, groups, layer.input, output, |k, j| {
-                k * output + j
-            });
-        }
+        self.host.refresh_panels();
     }
 
     /// `net` (the network this trainer was made from, or a snapshot of it)
     /// with the host's values: the same parameter ids, devices and
     /// gradient requirements.
     pub(crate) fn write(&self, net: SlotMlp) -> SlotMlp {
-        let mut values = Vec::with_capacity(self.ids.len());
-        values.extend(self.host.encoder.iter().map(|e| &e.weight[..]));
-        for layer in &self.host.layers {
-            values.extend([&layer.weight[..], &layer.bias[..]]);
-        }
         net.map(&mut Write {
             ids: &self.ids,
-            values,
+            values: self.host.params().collect(),
             next: 0,
         })
-    }
-
-    /// The parameters' values in the order of `ids`.
-    fn params_mut(&mut self) -> Vec<&mut Vec<f32>> {
-        let mut params = Vec::with_capacity(self.ids.len());
-        params.extend(self.host.encoder.iter_mut().map(|e| &mut e.weight));
-        for layer in &mut self.host.layers {
-            params.extend([&mut layer.weight, &mut layer.bias]);
-        }
-        params
     }
 }
 
@@ -133,7 +112,7 @@ fn joint_norm(grads: &[Vec<f32>], device: &Device) -> f32 {
 /// Replaces each parameter's value by the host's, in visiting order.
 struct Write<'a> {
     ids: &'a [ParamId],
-    values: Vec<&'a [f32]>,
+    values: Vec<&'a Vec<f32>>,
     next: usize,
 }
 
@@ -143,15 +122,7 @@ impl ModuleMapper for Write<'_> {
         let k = self.next;
         self.next += 1;
         assert_eq!(id, self.ids[k], "the parameters of the trainer's network");
-        let require_grad = tensor.is_require_grad();
-        let inner = tensor.inner();
-        let (shape, device) = (inner.shape(), inner.device());
-        let data = TensorData::new(self.values[k].to_vec(), shape);
-        let mut value = Tensor::from_inner(Tensor::from_data(data, &device));
-        if require_grad {
-            value = value.require_grad();
-        }
-        Param::from_mapped_value(id, value, mapper)
+        Param::from_mapped_value(id, refilled(tensor, self.values[k].to_vec()), mapper)
     }
 }
 
@@ -176,15 +147,24 @@ impl Trained {
         }
     }
 
-    /// The network on the host as it stands, where it is there.
-    pub(crate) fn host(&self) -> Option<&HostSlotMlp> {
-        self.trainer.as_ref().map(HostTrainer::host)
+    /// The network's outputs for `obs` `[G, rows, len]` (`dims`), as it
+    /// stands: on the host where it is there, through Burn on `device`
+    /// otherwise ([`forward_either`]).
+    pub(crate) fn forward(&self, obs: &[f32], dims: [usize; 3], device: &Device) -> Vec<f32> {
+        match &self.trainer {
+            Some(trainer) => trainer.host.forward(obs, dims[1]),
+            // Without a trainer Burn's copy is never stale.
+            None => forward_either(&self.net.valid(), None, obs, dims, device),
+        }
     }
 
-    /// The trainer, for a step on the host; Burn's copy is stale from here.
-    pub(crate) fn trainer(&mut self) -> Option<&mut HostTrainer> {
-        self.stale |= self.trainer.is_some();
-        self.trainer.as_mut()
+    /// The trainer, for a step on the host over `rows` rows per group,
+    /// where the host trains such a batch ([`HostSlotMlp::trains`]);
+    /// Burn's copy is stale from then on.
+    pub(crate) fn trainer_for(&mut self, rows: usize) -> Option<&mut HostTrainer> {
+        let trainer = self.trainer.as_mut().filter(|t| t.host.trains(rows))?;
+        self.stale = true;
+        Some(trainer)
     }
 
     /// Burn's copy of the network as it stands.
@@ -214,7 +194,8 @@ mod tests {
     use crate::common::adam::Adam;
     use crate::common::backend::{Backend, host};
     use crate::common::clip::clip_global_norm;
-    use crate::common::network::{Activation, BankShape, SlotLayout, SlotMlp};
+    use crate::common::gradient::tests::DQN_LAYOUT;
+    use crate::common::network::{Activation, BankShape, SlotMlp};
     use pursuit_env::SimRng;
 
     fn uniform(rng: &mut SimRng, n: usize) -> Vec<f32> {
@@ -254,12 +235,7 @@ mod tests {
         let device: Device = Backend::Flex.device();
         let train = device.clone().autodiff();
         let mut rng = SimRng::seed_from_u64(5);
-        let layout = SlotLayout {
-            head: 2,
-            slots: 10,
-            width: 4,
-            tail: 5,
-        };
+        let layout = DQN_LAYOUT;
         let (groups, rows, output, len) = (4, 128, 5, layout.len());
         let shape = BankShape {
             groups,

@@ -215,13 +215,7 @@ impl<'a> Run<'a> {
         // Under pure exploration no action needs the network.
         let q = (epsilon < 1.0).then(|| {
             let inference = Instant::now();
-            let q = match online.host() {
-                Some(host) => host.forward(&self.obs, e),
-                None => {
-                    let net = online.net().valid();
-                    forward_either(&net, None, &self.obs, [n, e, len], &self.device)
-                }
-            };
+            let q = online.forward(&self.obs, [n, e, len], &self.device);
             self.timing.inference_secs += inference.elapsed().as_secs_f64();
             q
         });
@@ -305,10 +299,9 @@ impl<'a> Run<'a> {
             forward_either(net, host_net, &self.batch.next_obs, dims, &self.device)
         };
         let next_target = next(&target.net, target.host.as_ref());
-        let next_online = c.double.then(|| match online.host() {
-            Some(host) => host.forward(&self.batch.next_obs, b),
-            None => next(&online.net().valid(), None),
-        });
+        let next_online = c
+            .double
+            .then(|| online.forward(&self.batch.next_obs, dims, &self.device));
         td_targets(
             TdInputs {
                 rewards: &self.batch.rewards,
@@ -336,7 +329,7 @@ impl<'a> Run<'a> {
         // The network's gradient and step on the host where they are Burn's
         // bits (`common::gradient`, `common::trainer`): Burn differentiates
         // the loss down to a leaf holding the action values.
-        if let Some(trainer) = online.trainer().filter(|t| t.host().trains(b)) {
+        if let Some(trainer) = online.trainer_for(b) {
             let taped = Taped::with(
                 Cow::Borrowed(trainer.host()),
                 &self.batch.obs,
