@@ -164,11 +164,11 @@ struct Constants {
 /// moment of a weight whose gradient stays zero (a dead ReLU unit) decays by
 /// `β₁` a step through the subnormal range, and an x86 core takes a
 /// microcode assist of the order of a hundred cycles for an operation that
-/// reads or writes a subnormal. In MAPPO's actors at 4 × 10, 3.5% of the
-/// first moments were subnormal after 30,000 steps; a loop of this
-/// arithmetic over 43,000 elements with 3.5% of them so ran 9 times slower
-/// than with none, and this pass 2.2 times faster than that loop
-/// (`docs/DECISIONS.md`, "The default grid").
+/// reads or writes a subnormal. In the two largest layers of MAPPO's
+/// actors at 4 × 10, 3.5% of the first moments were subnormal after 30,000
+/// steps; a loop of this arithmetic over 43,000 elements with 3.5% of them
+/// so ran 9 times slower than with none, and this pass twice as fast as
+/// that loop (`docs/DECISIONS.md`, "The default grid").
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn pass(
     theta: &mut [f32],
