@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 use pursuit_env::{Preset, Rules, RulesFile, Scenario};
 use pursuit_learn::CurvePoint;
-use pursuit_learn::mappo::{MappoConfig, Sampling, ValidMappoConfig};
+use pursuit_learn::mappo::{ActorSharing, MappoConfig, Sampling, ValidMappoConfig};
 use pursuit_plot::{Figure, Panel, Point, Series, write_both};
 use pursuit_reward::{RewardConfig, Scheme};
 use rayon::prelude::*;
@@ -91,7 +91,12 @@ impl Default for AblationConfig {
             score: RewardConfig::default(),
             threads: 0,
             out: PathBuf::from("runs/ablation"),
-            mappo: MappoConfig::default(),
+            // The paper's dedicated actors: the ablation's committed figures
+            // (docs/figures/ablation) were measured with them.
+            mappo: MappoConfig {
+                actors: ActorSharing::Dedicated,
+                ..MappoConfig::default()
+            },
             statistics: Bootstrap::default(),
         }
     }

@@ -4,8 +4,9 @@
 //!
 //! A key design decision of this crate is that Burn sees only a few large
 //! tensor operations: `E` environments × `N` spiders go through the actors
-//! in one forward pass, the `N` dedicated actors are one *bank* of stacked
-//! weights (one batched matrix product per layer, whatever `N` is), and
+//! in one forward pass (one shared actor over all `E × N` rows, or the `N`
+//! dedicated actors as one *bank* of stacked weights: one batched matrix
+//! product per layer, whatever `N` is), and
 //! everything small (action sampling, GAE, minibatch gathers) runs on the
 //! host in plain loops. On CPU backends Burn's per-operation overhead, not
 //! arithmetic, bounds the speed of networks this small.

@@ -18,12 +18,16 @@ use crate::common::params::{
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ActorSharing {
-    /// A dedicated actor per spider (the paper's decentralised actors),
-    /// stacked so that all run in one batched product per layer.
-    #[default]
+    /// A dedicated actor per spider (the paper's decentralised actors read
+    /// literally), stacked so that all run in one batched product per layer.
     Dedicated,
-    /// One actor shared by every spider; the one-hot identity in its
-    /// observation tells the spiders apart.
+    /// One actor's weights shared by every spider, each running it on its
+    /// own observation, whose one-hot identity tells the spiders apart:
+    /// parameter sharing, as MAPPO is usually run (Yu et al. 2022). The
+    /// default: every spider's experience trains the one set of weights,
+    /// which is shorter on every cell of the default grid with two or more
+    /// spiders (docs/DECISIONS.md).
+    #[default]
     Shared,
 }
 
@@ -166,7 +170,7 @@ impl Default for MappoConfig {
             total_steps: 1_000_000,
             patience: 100_000,
             envs: 16,
-            actors: ActorSharing::Dedicated,
+            actors: ActorSharing::Shared,
             credit: Credit::Individual,
             fly_encoder: 32,
             actor_hidden: vec![64, 64],

@@ -29,10 +29,10 @@ fn a_configuration_round_trips_through_toml() {
 
 #[test]
 fn partial_files_override_only_their_keys() {
-    let text = "backend = \"ndarray\"\nactors = \"shared\"\n[obs]\nparity = false\n[reward]\nscheme = \"closest\"\n";
+    let text = "backend = \"ndarray\"\nactors = \"dedicated\"\n[obs]\nparity = false\n[reward]\nscheme = \"closest\"\n";
     let c = ValidMappoConfig::from_toml(text).unwrap();
     assert_eq!(c.backend, Backend::Ndarray);
-    assert_eq!(c.actors, ActorSharing::Shared);
+    assert_eq!(c.actors, ActorSharing::Dedicated);
     assert!(!c.obs.parity && c.obs.blocked);
     assert_eq!(c.reward.scheme, Scheme::Closest);
     assert_eq!(c.epochs, 10);

@@ -85,9 +85,9 @@ fn the_progress_callback_sees_every_point() {
 }
 
 #[test]
-fn a_shared_actor_with_team_credit_trains_and_acts() {
+fn dedicated_actors_with_team_credit_train_and_act() {
     let config = MappoConfig {
-        actors: ActorSharing::Shared,
+        actors: ActorSharing::Dedicated,
         credit: Credit::Team,
         ..small_config(8192).get().clone()
     }
@@ -97,7 +97,7 @@ fn a_shared_actor_with_team_credit_trains_and_acts() {
     let Training {
         best: model, curve, ..
     } = mappo::train(&config, scenario, 2, &mut |_| {}).unwrap();
-    assert_eq!(model.shape.actor.groups, 1);
+    assert_eq!(model.shape.actor.groups, 4);
     assert_eq!(model.shape.values(), 1);
     assert!(
         curve
