@@ -97,7 +97,7 @@ fn dedicated_actors_with_team_credit_train_and_act() {
     let Training {
         best: model, curve, ..
     } = mappo::train(&config, scenario, 2, &mut |_| {}).unwrap();
-    assert_eq!(model.shape.actor.groups, 4);
+    assert_eq!(model.shape.actor.groups, 2);
     assert_eq!(model.shape.values(), 1);
     assert!(
         curve
@@ -108,9 +108,10 @@ fn dedicated_actors_with_team_credit_train_and_act() {
     let learned = mean_length(&scenario, &mut policy, 200);
     let random = mean_length(&scenario, Heuristic::Random.policy().as_mut(), 200);
     // Random walks take about 15 steps here (the mean of 200 episodes has a
-    // standard error of about 1); this run's greedy policy takes about 2.6.
-    // A third of random is many standard errors from both, so the test
-    // fails for a learner that does not learn, not for a changed seed.
+    // standard error of about 1); this run's greedy policy takes about 4.1.
+    // A third of random, about 5, lies ten standard errors below random, so
+    // the test fails for a learner that does not learn. It is closer to the
+    // learned mean: a changed seed may need a look before the bound moves.
     assert!(
         learned < random / 3.0,
         "learned {learned:.2} vs random {random:.2}"
