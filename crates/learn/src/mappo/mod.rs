@@ -1,5 +1,6 @@
 //! MAPPO (Yu et al., 2022) for Spiders and Flies, as the source paper uses
-//! it: a decentralised actor per spider on its own observation, one
+//! it: a decentralised actor per spider on its own observation (by
+//! default one set of weights that every spider runs, see `ActorSharing`), one
 //! centralised critic `V(s)` on the global state, PPO-clip with GAE(λ),
 //! trained on the multi-component shaped reward with Hungarian allocation.
 //!
