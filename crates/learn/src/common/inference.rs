@@ -133,9 +133,15 @@ impl HostSlotMlp {
     pub(super) fn refresh_panels(&mut self) {
         for layer in &mut self.layers {
             let output = layer.output;
-            layer.panels = panels(&layer.weight, self.groups, layer.input, output, |k, j| {
-                k * output + j
-            });
+            // Into the layer's buffer: a trainer refreshes after every step.
+            panels_into(
+                &mut layer.panels,
+                &layer.weight,
+                self.groups,
+                layer.input,
+                output,
+                |k, j| k * output + j,
+            );
         }
     }
 
@@ -295,8 +301,23 @@ pub(super) fn panels(
     output: usize,
     at: impl Fn(usize, usize) -> usize,
 ) -> Vec<f32> {
+    let mut out = Vec::new();
+    panels_into(&mut out, weight, groups, input, output, at);
+    out
+}
+
+/// [`panels`] written into `out`, whose allocation is reused.
+fn panels_into(
+    out: &mut Vec<f32>,
+    weight: &[f32],
+    groups: usize,
+    input: usize,
+    output: usize,
+    at: impl Fn(usize, usize) -> usize,
+) {
     let stride = output.next_multiple_of(PAD);
-    let mut out = Vec::with_capacity(groups * input * stride);
+    out.clear();
+    out.reserve(groups * input * stride);
     for w in weight.chunks_exact(weight.len() / groups) {
         let mut j0 = 0;
         while j0 < stride {
@@ -307,7 +328,6 @@ pub(super) fn panels(
             j0 += c;
         }
     }
-    out
 }
 
 /// Whether `gemm` and macerator run their FMA kernels here (`x86_64 V3`).
