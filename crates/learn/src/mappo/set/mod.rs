@@ -12,7 +12,7 @@
 //! trains on a mix of spider and fly counts (`spider_mix`, `fly_mix`) and
 //! plays any scenario of the same action set, unseen sizes included.
 //!
-//! The training loop ([`train`]) is MAPPO's (PPO-clip, GAE, the same
+//! The training loop ([`train`](fn@train)) is MAPPO's (PPO-clip, GAE, the same
 //! configuration and early stopping); a rollout steps one vectorised
 //! environment per spider count, and every spider of every world is one
 //! row of one batched forward pass.
