@@ -3,7 +3,7 @@
 //!
 //! A key design decision of this crate is that the rules are plain data: a
 //! [`Rules`] value whose every field can be set on its own, with the three
-//! presets (`paper`, `contact`, `ma-gym`) as named values of it. One [`step`]
+//! presets (`paper`, `contact`, `ma-gym`) as named values of it. One [`step`](fn@step)
 //! function interprets any rule set and reports every per-spider event
 //! ([`StepReport`]), so rewards, planners and learners never re-derive what
 //! happened. A [`Scenario`] (validated rules plus piece counts) is the only
@@ -47,7 +47,7 @@ pub use step::{Env, MoveOutcome, SpiderEvent, Status, StepReport, step};
 pub use transition::{FlyOutcomes, landing_capture, spider_phase};
 
 /// Version of this crate's semantics: the rules and their presets, resets,
-/// [`step`], the allocation and the observation encodings ([`Observer`]).
+/// [`step`](fn@step), the allocation and the observation encodings ([`Observer`]).
 ///
 /// Bump it with any change that makes a policy trained before act
 /// differently, or read its observations differently, under the same

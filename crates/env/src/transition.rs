@@ -1,7 +1,7 @@
 //! The rules of one step as reusable pieces: the deterministic spider phase,
 //! the distribution of one fly's move, and the landing capture.
 //!
-//! [`step`](crate::step) is built from exactly these functions, and so is any
+//! [`step`](fn@crate::step) is built from exactly these functions, and so is any
 //! exact solver that enumerates a step's outcomes instead of sampling them
 //! (`pursuit-exact`). Keeping them in one place means there is one definition
 //! of the rules: a change here changes the simulation and the solver together.
@@ -19,7 +19,7 @@ use crate::step::{MoveOutcome, SpiderEvent, StepReport};
 /// Entries are listed in action order and may repeat: under
 /// [`FlyMoves::UniformFive`] every pick that would leave the grid is the
 /// fly's own cell, so a corner cell lists itself three times.
-/// [`step`](crate::step) picks entry `k` with `k` uniform in `0..len()`.
+/// [`step`](fn@crate::step) picks entry `k` with `k` uniform in `0..len()`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FlyOutcomes {
     cells: [Cell; 5],
@@ -114,7 +114,7 @@ pub fn landing_capture(rules: &Rules, spiders: &[Cell], cell: Cell) -> Option<us
 /// allowed, episode not over) and changes nothing when they are wrong. On
 /// success `report` holds this phase's events (resized if needed): every
 /// spider's event, `flies_before`, and the captures made by moves. `t` is not
-/// advanced; [`step`](crate::step) does that after the flies move.
+/// advanced; [`step`](fn@crate::step) does that after the flies move.
 pub fn spider_phase(
     scenario: &Scenario,
     state: &mut State,

@@ -62,7 +62,7 @@ pub struct ExactConfig {
     /// Refuse computations whose arrays need more bytes than this. Optional
     /// look-up tables that would not fit are skipped (slower, same result).
     pub max_bytes: u64,
-    /// The reductions to use. For [`solve`](crate::solve) any of them is exact.
+    /// The reductions to use. For [`solve`](fn@crate::solve) any of them is exact.
     /// [`evaluate_policy`](crate::evaluate_policy) uses only those the policy
     /// respects, which it checks state by state.
     pub symmetry: Symmetry,

@@ -24,7 +24,7 @@
 //! (`pursuit-experiments`'s `examples/exact_figures.rs` prints them). Spider identities are never merged:
 //! under collision rules the identity order decides who is blocked.
 //!
-//! The optimal value ([`solve`]) is an expected time to capture on an
+//! The optimal value ([`solve`](fn@solve)) is an expected time to capture on an
 //! infinite horizon: `max_steps` is ignored. The expected length of the
 //! episode truncated at `max_steps` is never larger; [`Solution::evaluate`]
 //! computes it for the optimal policy and [`evaluate_policy`] for any other

@@ -41,7 +41,7 @@ pub(crate) fn write(path: PathBuf, contents: &str) -> Result<(), OutputError> {
     write_atomic(&path, contents.as_bytes()).map_err(|source| OutputError::Io { path, source })
 }
 
-/// [`write`] for any bytes, with the I/O error alone.
+/// [`write`](fn@write) for any bytes, with the I/O error alone.
 pub(crate) fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");

@@ -26,7 +26,7 @@ pub trait Progress: Sync {
     fn cell_done(&self, _result: &CellResult) {}
 }
 
-/// A [`Progress`] (and [`TrainProgress`](crate::TrainProgress)) that ignores everything.
+/// A [`Progress`] (and [`TrainProgress`]) that ignores everything.
 pub struct Silent;
 
 impl Progress for Silent {}

@@ -119,7 +119,7 @@ enum Work {
 }
 
 /// The units of an experiment, trainings first (in
-/// [`training_jobs`](crate::training_jobs) order), then the evaluations
+/// [`training_jobs`] order), then the evaluations
 /// (method runs in configuration order, cells in configuration order), then
 /// the optima.
 #[derive(Clone, Debug)]

@@ -1,6 +1,6 @@
 //! Watchable episodes of the Spiders-and-Flies benchmark: a versioned JSON
 //! record of an episode ([`Replay`], schema in `docs/replay-schema.md`), a
-//! self-contained HTML player for it ([`html`]), an animated SVG of it
+//! self-contained HTML player for it ([`html`](fn@html)), an animated SVG of it
 //! ([`animated_svg`]) and the replays of a run folder ([`write_run_replays`]).
 //!
 //! A key design decision of this crate is that it has no episode loop of its
