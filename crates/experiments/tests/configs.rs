@@ -70,6 +70,20 @@ fn learner_and_ablation_tomls_are_the_defaults() {
     let ablation = pursuit_experiments::AblationConfig::from_toml(&read("ablation.toml")).unwrap();
     assert_eq!(ablation, pursuit_experiments::AblationConfig::default());
     assert_eq!(ablation.validate().unwrap().variants.len(), 3);
+    // The shared-actor ablation differs from the default in its name, its
+    // folder and its actors, nothing else.
+    let shared =
+        pursuit_experiments::AblationConfig::from_toml(&read("ablation-shared.toml")).unwrap();
+    let expected = pursuit_experiments::AblationConfig {
+        name: "ablation-shared".into(),
+        out: "runs/ablation-shared".into(),
+        mappo: pursuit_learn::MappoConfig {
+            actors: pursuit_learn::mappo::ActorSharing::Shared,
+            ..ablation.mappo.clone()
+        },
+        ..ablation.clone()
+    };
+    assert_eq!(shared, expected);
 }
 
 #[test]
