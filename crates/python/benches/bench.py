@@ -10,7 +10,10 @@ up front, outside the timed loops, so each loop times the environment and
 its Python API only. Every figure is the best of ``--repeats`` timed runs of
 ``--seconds`` each (the least disturbed by other processes), per wall-clock
 second and per CPU second of the process (the fairer figure on a shared
-machine; with several threads it is the rate per busy core).
+machine; with several threads it is the rate per busy core). Beside each row,
+the share of the machine's CPU time the hypervisor took away during its runs
+(``steal`` in ``/proc/stat``, Linux only): a rate measured while it is high
+says more about the host than about the environment.
 
     python crates/python/benches/bench.py [--seconds 2] [--repeats 3]
 """
@@ -28,11 +31,27 @@ import pursuit
 SPIDERS, FLIES = 4, 10
 
 
+def cpu_ticks():
+    """``(steal, total)`` clock ticks of every CPU since boot, from the first
+    line of ``/proc/stat``; ``None`` where there is none."""
+    try:
+        with open("/proc/stat") as stat:
+            fields = [int(v) for v in stat.readline().split()[1:]]
+    except (OSError, ValueError):
+        return None
+    # user nice system idle iowait irq softirq steal [guest guest_nice]:
+    # guest time is already counted in user and nice.
+    return fields[7], sum(fields[:8])
+
+
 def timed(step_batch, seconds: float, repeats: int) -> tuple:
     """Best rates over repeats of ``step_batch() -> env steps done``: per
     wall-clock second, and per CPU second of this process (all its threads),
-    which other processes on a shared machine disturb far less."""
+    which other processes on a shared machine disturb far less; then the
+    share of the machine's CPU time stolen by the hypervisor meanwhile
+    (``None`` where ``/proc/stat`` is missing)."""
     best_wall = best_cpu = 0.0
+    before = cpu_ticks()
     for _ in range(repeats):
         steps, start, cpu = 0, time.perf_counter(), time.process_time()
         while True:
@@ -43,7 +62,11 @@ def timed(step_batch, seconds: float, repeats: int) -> tuple:
         used = time.process_time() - cpu
         best_wall = max(best_wall, steps / elapsed)
         best_cpu = max(best_cpu, steps / used)
-    return best_wall, best_cpu
+    after = cpu_ticks()
+    steal = None
+    if before is not None and after is not None and after[1] > before[1]:
+        steal = (after[0] - before[0]) / (after[1] - before[1])
+    return best_wall, best_cpu, steal
 
 
 def parallel_rate(make_env, seconds: float, repeats: int, batch: int = 200) -> float:
@@ -125,9 +148,10 @@ def main() -> None:
     else:
         print("(PettingZoo's SISL environments are not installed: pip install 'pettingzoo[sisl]')")
     width = max(len(label) for label, _ in rows)
-    print(f"{'environment':<{width}}  {'env steps/s':>14}  {'per CPU-second':>14}")
-    for label, (wall, cpu) in rows:
-        print(f"{label:<{width}}  {wall:>14,.0f}  {cpu:>14,.0f}")
+    print(f"{'environment':<{width}}  {'env steps/s':>14}  {'per CPU-second':>14}  {'steal':>6}")
+    for label, (wall, cpu, steal) in rows:
+        stolen = "n/a" if steal is None else f"{steal:.1%}"
+        print(f"{label:<{width}}  {wall:>14,.0f}  {cpu:>14,.0f}  {stolen:>6}")
     if sisl is not None:
         ours = rows[0][1]
         for label, theirs in rows[-2:]:

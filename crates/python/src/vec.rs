@@ -2,20 +2,21 @@
 //! `pursuit-vecenv`'s `VecEnv` writing straight into NumPy arrays allocated
 //! once, when the object is made.
 
-use numpy::{
-    PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods,
-};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pursuit_env::{Action, Status};
 use pursuit_vecenv::{EpisodeStats, Exec, Final, Layout, VecEnv, View};
 use pyo3::prelude::*;
+use pyo3::types::{PySlice, PyTuple};
 
 use crate::config::{WorldSpec, actions_into, env_err, value_err};
 
 /// `num_envs` worlds with auto-reset; see `pursuit.VecEnv`.
 ///
-/// The arrays it writes (`obs`, `rewards`, `terminated`, `truncated`,
-/// `final_obs`, `episode_return`, `episode_length`) are made once here and
-/// overwritten by every step, so a step allocates nothing on either side.
+/// The arrays it writes are made once here and overwritten by every step, so
+/// a step allocates nothing on either side. They are views of three arrays,
+/// one per element type ([`Outputs`]): a step borrows those three (each
+/// borrow is a check by rust-numpy's borrow tracker, about 1,100
+/// instructions) instead of one per array.
 #[pyclass(name = "VecEnv", module = "pursuit._pursuit")]
 pub struct PyVecEnv {
     venv: VecEnv,
@@ -24,27 +25,78 @@ pub struct PyVecEnv {
     actions: Vec<Action>,
     status: Vec<Status>,
     finished: Vec<EpisodeStats>,
+    outputs: Outputs,
     /// Observations after the step (of the new episode where one ended), `[E, N, len]`.
     #[pyo3(get)]
-    obs: Py<PyArray3<f32>>,
+    obs: Py<PyAny>,
     /// Each spider's reward in the last step, `[E, N]`.
     #[pyo3(get)]
-    rewards: Py<PyArray2<f32>>,
+    rewards: Py<PyAny>,
     /// Whether copy `e`'s episode ended with every fly caught in the last step.
     #[pyo3(get)]
-    terminated: Py<PyArray1<bool>>,
+    terminated: Py<PyAny>,
     /// Whether copy `e`'s episode hit the step limit in the last step.
     #[pyo3(get)]
-    truncated: Py<PyArray1<bool>>,
+    truncated: Py<PyAny>,
     /// Where an episode ended in the last step, the observations it ended in.
     #[pyo3(get)]
-    final_obs: Py<PyArray3<f32>>,
+    final_obs: Py<PyAny>,
     /// Where an episode ended in the last step, its team reward.
     #[pyo3(get)]
-    episode_return: Py<PyArray1<f32>>,
+    episode_return: Py<PyAny>,
     /// Where an episode ended in the last step, its length.
     #[pyo3(get)]
-    episode_length: Py<PyArray1<u32>>,
+    episode_length: Py<PyAny>,
+}
+
+/// The arrays behind the Python attributes, one per element type.
+struct Outputs {
+    /// `obs`, `final_obs` (`E · N · len` each), `rewards` (`E · N`) and
+    /// `episode_return` (`E`), in that order.
+    floats: Py<PyArray1<f32>>,
+    /// `terminated`, then `truncated` (`E` each).
+    flags: Py<PyArray1<bool>>,
+    /// `episode_length` (`E`).
+    lengths: Py<PyArray1<u32>>,
+}
+
+/// Mutable slices of the float outputs: `obs`, `final_obs`, `rewards` and
+/// `episode_return`.
+struct Floats<'a> {
+    obs: &'a mut [f32],
+    last: &'a mut [f32],
+    rewards: &'a mut [f32],
+    returns: &'a mut [f32],
+}
+
+impl<'a> Floats<'a> {
+    /// Splits the float array of `envs` copies of `spiders` spiders with rows of `len`.
+    fn split(floats: &'a mut [f32], envs: usize, spiders: usize, len: usize) -> Floats<'a> {
+        let (obs, rest) = floats.split_at_mut(envs * spiders * len);
+        let (last, rest) = rest.split_at_mut(envs * spiders * len);
+        let (rewards, returns) = rest.split_at_mut(envs * spiders);
+        Floats {
+            obs,
+            last,
+            rewards,
+            returns,
+        }
+    }
+}
+
+/// The view of `base[range]` with `shape`, made once.
+fn part<'py, T: numpy::Element>(
+    base: &Bound<'py, PyArray1<T>>,
+    range: std::ops::Range<usize>,
+    shape: &[usize],
+) -> PyResult<Py<PyAny>> {
+    let py = base.py();
+    let slice = PySlice::new(py, range.start as isize, range.end as isize, 1);
+    let shape = PyTuple::new(py, shape)?;
+    Ok(base
+        .get_item(slice)?
+        .call_method1("reshape", (shape,))?
+        .unbind())
 }
 
 #[pymethods]
@@ -93,20 +145,29 @@ impl PyVecEnv {
             ),
         };
         let len = venv.view_len(spec.view);
-        let shape = [num_envs, spiders, len];
+        let (e, n) = (num_envs, spiders);
+        let rows = e * n * len;
+        let floats = PyArray1::<f32>::zeros(py, 2 * rows + e * n + e, false);
+        let flags = PyArray1::<bool>::zeros(py, 2 * e, false);
+        let lengths = PyArray1::<u32>::zeros(py, e, false);
         let me = PyVecEnv {
             view: spec.view,
             pool,
-            actions: vec![Action::Up; num_envs * spiders],
-            status: vec![Status::Running; num_envs],
-            finished: Vec::with_capacity(num_envs),
-            obs: PyArray3::zeros(py, shape, false).unbind(),
-            rewards: PyArray2::zeros(py, [num_envs, spiders], false).unbind(),
-            terminated: PyArray1::from_vec(py, vec![false; num_envs]).unbind(),
-            truncated: PyArray1::from_vec(py, vec![false; num_envs]).unbind(),
-            final_obs: PyArray3::zeros(py, shape, false).unbind(),
-            episode_return: PyArray1::zeros(py, num_envs, false).unbind(),
-            episode_length: PyArray1::zeros(py, num_envs, false).unbind(),
+            actions: vec![Action::Up; e * n],
+            status: vec![Status::Running; e],
+            finished: Vec::with_capacity(e),
+            obs: part(&floats, 0..rows, &[e, n, len])?,
+            final_obs: part(&floats, rows..2 * rows, &[e, n, len])?,
+            rewards: part(&floats, 2 * rows..2 * rows + e * n, &[e, n])?,
+            episode_return: part(&floats, 2 * rows + e * n..2 * rows + e * n + e, &[e])?,
+            terminated: part(&flags, 0..e, &[e])?,
+            truncated: part(&flags, e..2 * e, &[e])?,
+            episode_length: part(&lengths, 0..e, &[e])?,
+            outputs: Outputs {
+                floats: floats.unbind(),
+                flags: flags.unbind(),
+                lengths: lengths.unbind(),
+            },
             venv,
         };
         me.write_obs(py)?;
@@ -129,15 +190,19 @@ impl PyVecEnv {
         actions_into(&rules, actions.as_slice()?, &mut self.actions, |k| {
             format!("spider_{} of environment {}", k % n, k / n)
         })?;
-        let mut rewards = self.rewards.bind(py).try_readwrite()?;
-        let mut last = self.final_obs.bind(py).try_readwrite()?;
-        let mut obs = self.obs.bind(py).try_readwrite()?;
+        let len = self.venv.view_len(self.view);
+        let mut floats = self.outputs.floats.bind(py).try_readwrite()?;
+        let Floats {
+            obs,
+            last,
+            rewards,
+            returns,
+        } = Floats::split(floats.as_slice_mut()?, envs, n, len);
         let last = Final::Spiders {
             view: self.view,
             layout: Layout::EnvMajor,
-            out: last.as_slice_mut()?,
+            out: last,
         };
-        let (rewards, obs) = (rewards.as_slice_mut()?, obs.as_slice_mut()?);
         let (view, exec) = (self.view, self.exec());
         self.finished.clear();
         let (venv, pool) = (&mut self.venv, &self.pool);
@@ -157,7 +222,7 @@ impl PyVecEnv {
             }
         })
         .map_err(env_err)?;
-        self.write_status(py)
+        self.write_status(py, returns)
     }
 
     /// The global states of every copy, `[num_envs, state_len]` (a new array).
@@ -167,6 +232,19 @@ impl PyVecEnv {
         self.venv
             .write_globals(self.exec(), out.readwrite().as_slice_mut()?);
         Ok(out)
+    }
+
+    /// The seed of copy `env`'s episode number `episode` (0 is its first):
+    /// a `World` reset with it plays that episode.
+    fn episode_seed(&self, env: usize, episode: u64) -> PyResult<u64> {
+        if env >= self.venv.len() {
+            return Err(value_err(format!(
+                "environment {env} of {} (0..{})",
+                self.venv.len(),
+                self.venv.len()
+            )));
+        }
+        Ok(pursuit_vecenv::episode_seed(self.venv.seed(), env, episode))
     }
 
     /// Number of copies.
@@ -198,8 +276,10 @@ impl PyVecEnv {
     }
 
     fn write_obs(&self, py: Python<'_>) -> PyResult<()> {
-        let mut obs = self.obs.bind(py).try_readwrite()?;
-        let obs = obs.as_slice_mut()?;
+        let (envs, n) = (self.venv.len(), self.venv.scenario().spiders());
+        let len = self.venv.view_len(self.view);
+        let mut floats = self.outputs.floats.bind(py).try_readwrite()?;
+        let obs = Floats::split(floats.as_slice_mut()?, envs, n, len).obs;
         let (venv, view, exec) = (&self.venv, self.view, self.exec());
         py.detach(|| match &self.pool {
             Some(pool) => pool.install(|| venv.write_spiders(view, Layout::EnvMajor, exec, obs)),
@@ -208,13 +288,13 @@ impl PyVecEnv {
         Ok(())
     }
 
-    fn write_status(&self, py: Python<'_>) -> PyResult<()> {
-        let mut terminated = self.terminated.bind(py).try_readwrite()?;
-        let mut truncated = self.truncated.bind(py).try_readwrite()?;
-        let mut returns = self.episode_return.bind(py).try_readwrite()?;
-        let mut lengths = self.episode_length.bind(py).try_readwrite()?;
-        let (terminated, truncated) = (terminated.as_slice_mut()?, truncated.as_slice_mut()?);
-        let (returns, lengths) = (returns.as_slice_mut()?, lengths.as_slice_mut()?);
+    /// The flags of every copy and, where an episode ended, its return (into
+    /// `returns`, part of the float array the caller holds) and length.
+    fn write_status(&self, py: Python<'_>, returns: &mut [f32]) -> PyResult<()> {
+        let mut flags = self.outputs.flags.bind(py).try_readwrite()?;
+        let mut lengths = self.outputs.lengths.bind(py).try_readwrite()?;
+        let (terminated, truncated) = flags.as_slice_mut()?.split_at_mut(self.status.len());
+        let lengths = lengths.as_slice_mut()?;
         // `finished` holds the ended copies' episodes in copy order.
         let mut episodes = self.finished.iter();
         for (e, status) in self.status.iter().enumerate() {

@@ -172,6 +172,50 @@ def test_vec_env_matches_parallel_envs_and_thread_counts():
     assert any(r.dtype == np.uint32 and r.size for r in runs[0])
 
 
+def test_vec_env_arrays_hold_each_copy_s_world():
+    """Every array a VecEnv step writes holds what a world stepped alone
+    gives for the same copy and the same episode seeds: observations,
+    rewards, both flags, final observations, returns and lengths. The arrays
+    are views of three shared buffers, so an offset wrong by one entry would
+    show here as another array's values."""
+    kwargs = dict(spiders=2, flies=3, width=5, height=5, max_cycles=12)
+    venv = pursuit.VecEnv(3, seed=9, **kwargs)
+    worlds = [pursuit.parallel_env(**kwargs).world for _ in range(3)]
+    episodes = [0, 0, 0]
+    returns = [np.float32(0.0)] * 3
+    for e, world in enumerate(worlds):
+        world.reset(venv.episode_seed(e, 0))
+        assert np.array_equal(venv.obs[e], world.observations())
+    rng = np.random.default_rng(3)
+    ended = 0
+    for _ in range(40):
+        actions = rng.integers(0, venv.n_actions, size=(3, 2), dtype=np.int64)
+        obs, rewards, terminated, truncated = venv.step(actions)
+        for e, world in enumerate(worlds):
+            status = world.step(actions[e].tolist())
+            assert np.array_equal(rewards[e], np.array(world.rewards(), dtype=np.float32))
+            # The team reward as Rust adds it: each step's sum, then the
+            # running total, in float32.
+            team = np.float32(0.0)
+            for reward in world.rewards():
+                team = np.float32(team + np.float32(reward))
+            returns[e] = np.float32(returns[e] + team)
+            assert (terminated[e], truncated[e]) == (status == 1, status == 2)
+            if status:
+                ended += 1
+                assert np.array_equal(venv.final_obs[e], world.observations())
+                assert venv.episode_length[e] == world.pieces()[3]
+                assert venv.episode_return[e] == returns[e]
+                episodes[e] += 1
+                returns[e] = np.float32(0.0)
+                world.reset(venv.episode_seed(e, episodes[e]))
+            assert np.array_equal(obs[e], world.observations())
+    # 12-step episodes: every copy ended at least three times.
+    assert ended >= 9
+    with pytest.raises(ValueError, match="environment 3 of 3"):
+        venv.episode_seed(3, 0)
+
+
 def test_vec_env_rewards_match_the_single_world():
     """A VecEnv copy steps the same world as parallel_env: same rewards for
     the same actions from the same state."""

@@ -232,6 +232,12 @@ impl VecEnv {
         &self.observer
     }
 
+    /// The run seed: copy `e`'s episode `k` is seeded with
+    /// [`episode_seed`]`(seed, e, k)`.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
     /// Number of copies, `E`.
     pub fn len(&self) -> usize {
         self.copies.len()

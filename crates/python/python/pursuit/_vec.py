@@ -12,6 +12,12 @@ import numpy as np
 from . import _options
 from ._pursuit import VecEnv as _NativeVecEnv
 
+# The action type the native step takes without a conversion. Compared by
+# identity: NumPy's native-order int64 descriptor is one object, and an
+# equality test against the scalar type would build a descriptor per call.
+# Any other descriptor, an equal one included, only takes the slower path.
+_INT64 = np.dtype(np.int64)
+
 
 class VecEnv:
     """``num_envs`` worlds, each resetting itself when its episode ends.
@@ -85,13 +91,19 @@ class VecEnv:
         return self.obs
 
     def step(self, actions: Any) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        if not isinstance(actions, np.ndarray) or actions.dtype != np.int64:
+        if not isinstance(actions, np.ndarray) or actions.dtype is not _INT64:
             array = np.asarray(actions)
             if not np.issubdtype(array.dtype, np.integer):
                 raise TypeError(f"actions must be integers, got an array of {array.dtype}")
             actions = array.astype(np.int64)
         self._native.step(actions)
         return self.obs, self.rewards, self.terminated, self.truncated
+
+    def episode_seed(self, env: int, episode: int) -> int:
+        """The seed of copy ``env``'s episode number ``episode`` (0 is its
+        first): ``parallel_env(...).reset(seed=...)`` with it, or a world's
+        reset, plays the same episode as the copy does."""
+        return self._native.episode_seed(env, episode)
 
     def states(self) -> np.ndarray:
         """Every copy's global state, ``[num_envs, state_len]`` (a new array)."""
