@@ -159,9 +159,6 @@ where
         m: usize,
         entry: impl Fn(usize, usize) -> C + Copy,
     ) {
-        for col in &mut self.cols {
-            col.dist = C::UNREACHED;
-        }
         self.order.clear();
         self.order.extend(0..m);
         // Distances are measured with the potentials of the phase's start; they are moved only
@@ -169,8 +166,10 @@ where
         let mut unscanned = m;
         let mut row = new_row;
         let mut row_dist = C::ZERO;
+        // The first scan reaches every column and sets its distance, so no column's distance
+        // needs clearing beforehand.
+        let mut at = self.scan::<C, true>(row, row_dist, |col| entry(row, col), unscanned);
         loop {
-            let at = self.scan(row, row_dist, |col| entry(row, col), unscanned);
             // Scanned columns move behind the unscanned ones, so that each scan only reads
             // columns whose distance can still change.
             unscanned -= 1;
@@ -181,6 +180,7 @@ where
                 break;
             }
             row = col.row;
+            at = self.scan::<C, false>(row, row_dist, |col| entry(row, col), unscanned);
         }
         self.update_potentials(new_row, row_dist, unscanned);
         self.augment(new_row, self.order[unscanned]);
@@ -188,9 +188,12 @@ where
 
     /// Relaxes the first `unscanned` columns of `order` through `row`, at distance `row_dist`,
     /// and returns the position in `order` of the nearest one: the first found among ties,
-    /// except that a free column beats a held one, since it ends the search at once.
+    /// except that a free column beats a held one, since it ends the search at once. The
+    /// `FIRST` scan of a join, which reaches every column, sets each distance instead of
+    /// comparing it with one left from the join before (every distance it finds is below
+    /// [`Cost::UNREACHED`], so it sets what the comparison would).
     #[inline]
-    fn scan<C: Cost<Wide = W>>(
+    fn scan<C: Cost<Wide = W>, const FIRST: bool>(
         &mut self,
         row: usize,
         row_dist: W,
@@ -206,7 +209,7 @@ where
         for (at, &j) in self.order[..unscanned].iter().enumerate() {
             let col = &mut self.cols[j];
             let dist = base + cost(j).widen() - col.potential;
-            let closer = dist < col.dist;
+            let closer = FIRST || dist < col.dist;
             col.dist = select_unpredictable(closer, dist, col.dist);
             col.way = select_unpredictable(closer, row, col.way);
             let free = col.row == FREE;
@@ -286,6 +289,21 @@ mod tests {
         #[test]
         fn the_row_minima_shortcut_changes_no_matching((n, m, costs) in problems()) {
             prop_assert_eq!(with_shortcut(n, m, &costs), joins_only(n, m, &costs));
+        }
+
+        /// A join sets every distance in its first scan instead of clearing them first, so
+        /// nothing a search leaves behind may reach the next one: a reused search matches as
+        /// a fresh one does.
+        #[test]
+        fn a_reused_search_matches_as_a_fresh_one(
+            (n1, m1, first) in problems(),
+            (n2, m2, second) in problems(),
+        ) {
+            let mut reused = Search::<i64>::new();
+            reused.run(n1, m1, |r, c| first[r * m1 + c]);
+            reused.run(n2, m2, |r, c| second[r * m2 + c]);
+            let reused: Vec<usize> = reused.col_rows().collect();
+            prop_assert_eq!(reused, with_shortcut(n2, m2, &second));
         }
     }
 
