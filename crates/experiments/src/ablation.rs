@@ -102,6 +102,19 @@ impl Default for AblationConfig {
     }
 }
 
+/// Writes `over`'s keys into `base`: a table into a table key by key, any
+/// other value in place of what was there.
+fn overlay(base: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(inner)), toml::Value::Table(value)) => overlay(inner, value),
+            (_, value) => {
+                base.insert(key, value);
+            }
+        }
+    }
+}
+
 /// A checked ablation: the cell and one MAPPO configuration per variant
 /// (the baselines' names checked).
 pub struct Ablation {
@@ -122,9 +135,26 @@ pub fn variant_name(scheme: Scheme) -> String {
 }
 
 impl AblationConfig {
-    /// Parses a configuration file's text.
+    /// Parses a configuration file's text. Every key left out is the
+    /// default ablation's, inside `[mappo]` too: a `[mappo]` table overrides
+    /// the ablation's MAPPO settings key by key (tables within it likewise),
+    /// so a file that sets only, say, `learning_rate` keeps the ablation's
+    /// dedicated actors rather than taking every other key from
+    /// `MappoConfig::default()`.
     pub fn from_toml(text: &str) -> Result<AblationConfig, ConfigError> {
-        toml::from_str(text).map_err(|e| ConfigError::Toml(e.to_string()))
+        let toml_error = |e: toml::de::Error| ConfigError::Toml(e.to_string());
+        // Keys and types are checked on the text itself, so that an error
+        // names its line.
+        let config: AblationConfig = toml::from_str(text).map_err(toml_error)?;
+        let mut table: toml::Table = text.parse().map_err(toml_error)?;
+        let Some(toml::Value::Table(mappo)) = table.get_mut("mappo") else {
+            return Ok(config);
+        };
+        let mut merged = toml::Table::try_from(AblationConfig::default().mappo)
+            .expect("MAPPO's settings serialise to a table");
+        overlay(&mut merged, std::mem::take(mappo));
+        *mappo = merged;
+        toml::Value::Table(table).try_into().map_err(toml_error)
     }
 
     /// The configuration with every default filled in and the rules written

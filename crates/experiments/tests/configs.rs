@@ -87,6 +87,41 @@ fn learner_and_ablation_tomls_are_the_defaults() {
 }
 
 #[test]
+fn a_partial_mappo_table_keeps_the_ablation_s_other_mappo_settings() {
+    use pursuit_experiments::AblationConfig;
+    use pursuit_learn::mappo::ActorSharing;
+    let default = AblationConfig::default();
+    assert_eq!(default.mappo.actors, ActorSharing::Dedicated);
+    let config = AblationConfig::from_toml(
+        "[mappo]\nlearning_rate = 0.001\n\n[mappo.obs]\nparity = false\n",
+    )
+    .unwrap();
+    // Only the two keys written change: the actors stay dedicated, and the
+    // observation table keeps its other switch.
+    let mut expected = default.clone();
+    expected.mappo.learning_rate = 0.001;
+    expected.mappo.obs.parity = false;
+    assert_eq!(config, expected);
+    assert!(config.mappo.obs.blocked);
+    // Without a [mappo] table, or with a full one (what a run folder saves),
+    // nothing changes.
+    assert_eq!(
+        AblationConfig::from_toml("name = \"x\"\n").unwrap().mappo,
+        default.mappo
+    );
+    let saved = AblationConfig::from_toml(&default.to_toml()).unwrap();
+    assert_eq!(saved.mappo, default.mappo);
+    // Errors still name their line.
+    let error = AblationConfig::from_toml("name = \"x\"\n[mappo]\nlearning_rat = 1.0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("learning_rat") && error.contains("line 3"),
+        "{error}"
+    );
+}
+
+#[test]
 fn every_shipped_experiment_configuration_validates() {
     for name in [
         "paper.toml",
