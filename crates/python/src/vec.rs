@@ -70,11 +70,20 @@ struct Floats<'a> {
 }
 
 impl<'a> Floats<'a> {
-    /// Splits the float array of `envs` copies of `spiders` spiders with rows of `len`.
+    /// The lengths of `obs`, `final_obs`, `rewards` and `episode_return`,
+    /// in their order in the float array, for `envs` copies of `spiders`
+    /// spiders with rows of `len`: the one statement of that layout.
+    fn lens(envs: usize, spiders: usize, len: usize) -> [usize; 4] {
+        let rows = envs * spiders * len;
+        [rows, rows, envs * spiders, envs]
+    }
+
+    /// Splits the float array into its parts.
     fn split(floats: &'a mut [f32], envs: usize, spiders: usize, len: usize) -> Floats<'a> {
-        let (obs, rest) = floats.split_at_mut(envs * spiders * len);
-        let (last, rest) = rest.split_at_mut(envs * spiders * len);
-        let (rewards, returns) = rest.split_at_mut(envs * spiders);
+        let [obs, last, rewards, _] = Floats::lens(envs, spiders, len);
+        let (obs, rest) = floats.split_at_mut(obs);
+        let (last, rest) = rest.split_at_mut(last);
+        let (rewards, returns) = rest.split_at_mut(rewards);
         Floats {
             obs,
             last,
@@ -146,8 +155,15 @@ impl PyVecEnv {
         };
         let len = venv.view_len(spec.view);
         let (e, n) = (num_envs, spiders);
-        let rows = e * n * len;
-        let floats = PyArray1::<f32>::zeros(py, 2 * rows + e * n + e, false);
+        let lens = Floats::lens(e, n, len);
+        let floats = PyArray1::<f32>::zeros(py, lens.iter().sum::<usize>(), false);
+        let [obs, final_obs, rewards, episode_return] = {
+            let mut start = 0;
+            lens.map(|len| {
+                start += len;
+                start - len..start
+            })
+        };
         let flags = PyArray1::<bool>::zeros(py, 2 * e, false);
         let lengths = PyArray1::<u32>::zeros(py, e, false);
         let me = PyVecEnv {
@@ -156,10 +172,10 @@ impl PyVecEnv {
             actions: vec![Action::Up; e * n],
             status: vec![Status::Running; e],
             finished: Vec::with_capacity(e),
-            obs: part(&floats, 0..rows, &[e, n, len])?,
-            final_obs: part(&floats, rows..2 * rows, &[e, n, len])?,
-            rewards: part(&floats, 2 * rows..2 * rows + e * n, &[e, n])?,
-            episode_return: part(&floats, 2 * rows + e * n..2 * rows + e * n + e, &[e])?,
+            obs: part(&floats, obs, &[e, n, len])?,
+            final_obs: part(&floats, final_obs, &[e, n, len])?,
+            rewards: part(&floats, rewards, &[e, n])?,
+            episode_return: part(&floats, episode_return, &[e])?,
             terminated: part(&flags, 0..e, &[e])?,
             truncated: part(&flags, e..2 * e, &[e])?,
             episode_length: part(&lengths, 0..e, &[e])?,
