@@ -140,7 +140,10 @@ impl AblationConfig {
     /// the ablation's MAPPO settings key by key (tables within it likewise),
     /// so a file that sets only, say, `learning_rate` keeps the ablation's
     /// dedicated actors rather than taking every other key from
-    /// `MappoConfig::default()`.
+    /// `MappoConfig::default()`. `[mappo]` is the one table laid over the
+    /// ablation's default: it is the only one whose ablation default differs
+    /// from its type's, and the others keep their own meaning of an absent
+    /// key (in `[rules]`, "the preset's").
     pub fn from_toml(text: &str) -> Result<AblationConfig, ConfigError> {
         let toml_error = |e: toml::de::Error| ConfigError::Toml(e.to_string());
         // Keys and types are checked on the text itself, so that an error

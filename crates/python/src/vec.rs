@@ -71,16 +71,17 @@ struct Floats<'a> {
 
 impl<'a> Floats<'a> {
     /// The lengths of `obs`, `final_obs`, `rewards` and `episode_return`,
-    /// in their order in the float array, for `envs` copies of `spiders`
-    /// spiders with rows of `len`: the one statement of that layout.
-    fn lens(envs: usize, spiders: usize, len: usize) -> [usize; 4] {
-        let rows = envs * spiders * len;
+    /// in their order in the float array, for `venv`'s copies observed in
+    /// `view`: the one statement of that layout.
+    fn lens(venv: &VecEnv, view: View) -> [usize; 4] {
+        let (envs, spiders) = (venv.len(), venv.scenario().spiders());
+        let rows = envs * spiders * venv.view_len(view);
         [rows, rows, envs * spiders, envs]
     }
 
     /// Splits the float array into its parts.
-    fn split(floats: &'a mut [f32], envs: usize, spiders: usize, len: usize) -> Floats<'a> {
-        let [obs, last, rewards, _] = Floats::lens(envs, spiders, len);
+    fn split(floats: &'a mut [f32], venv: &VecEnv, view: View) -> Floats<'a> {
+        let [obs, last, rewards, _] = Floats::lens(venv, view);
         let (obs, rest) = floats.split_at_mut(obs);
         let (last, rest) = rest.split_at_mut(last);
         let (rewards, returns) = rest.split_at_mut(rewards);
@@ -155,7 +156,7 @@ impl PyVecEnv {
         };
         let len = venv.view_len(spec.view);
         let (e, n) = (num_envs, spiders);
-        let lens = Floats::lens(e, n, len);
+        let lens = Floats::lens(&venv, spec.view);
         let floats = PyArray1::<f32>::zeros(py, lens.iter().sum::<usize>(), false);
         let [obs, final_obs, rewards, episode_return] = {
             let mut start = 0;
@@ -206,14 +207,13 @@ impl PyVecEnv {
         actions_into(&rules, actions.as_slice()?, &mut self.actions, |k| {
             format!("spider_{} of environment {}", k % n, k / n)
         })?;
-        let len = self.venv.view_len(self.view);
         let mut floats = self.outputs.floats.bind(py).try_readwrite()?;
         let Floats {
             obs,
             last,
             rewards,
             returns,
-        } = Floats::split(floats.as_slice_mut()?, envs, n, len);
+        } = Floats::split(floats.as_slice_mut()?, &self.venv, self.view);
         let last = Final::Spiders {
             view: self.view,
             layout: Layout::EnvMajor,
@@ -254,10 +254,9 @@ impl PyVecEnv {
     /// a `World` reset with it plays that episode.
     fn episode_seed(&self, env: usize, episode: u64) -> PyResult<u64> {
         if env >= self.venv.len() {
+            let envs = self.venv.len();
             return Err(value_err(format!(
-                "environment {env} of {} (0..{})",
-                self.venv.len(),
-                self.venv.len()
+                "environment {env} of {envs}: the copies are 0..{envs}"
             )));
         }
         Ok(pursuit_vecenv::episode_seed(self.venv.seed(), env, episode))
@@ -292,10 +291,8 @@ impl PyVecEnv {
     }
 
     fn write_obs(&self, py: Python<'_>) -> PyResult<()> {
-        let (envs, n) = (self.venv.len(), self.venv.scenario().spiders());
-        let len = self.venv.view_len(self.view);
         let mut floats = self.outputs.floats.bind(py).try_readwrite()?;
-        let obs = Floats::split(floats.as_slice_mut()?, envs, n, len).obs;
+        let obs = Floats::split(floats.as_slice_mut()?, &self.venv, self.view).obs;
         let (venv, view, exec) = (&self.venv, self.view, self.exec());
         py.detach(|| match &self.pool {
             Some(pool) => pool.install(|| venv.write_spiders(view, Layout::EnvMajor, exec, obs)),
